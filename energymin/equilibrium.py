@@ -1,0 +1,368 @@
+"""Mechanical equilibrium of a scene: the static solver.
+
+:func:`solve` turns a :class:`~energymin.scene.Scene` into an
+:class:`Equilibrium`:
+
+1. *Coarse to fine.*  The shape is solved on a quarter, then half, then the
+   full node count.  The first distribution is graded toward the pole
+   (:func:`energymin.grid.graded`); each later one is adapted to the
+   curvature of the shape just solved (:func:`energymin.grid.adapted`), and
+   the angles are carried over (:func:`energymin.grid.resample_angles`).
+   Starting the full problem near its answer is what keeps L-BFGS from
+   stalling on buds and tethers.
+2. *Pole-height control* is an augmented Lagrangian: each inner L-BFGS
+   solve is followed by the multiplier update f <- f - mu (z_pole - h)
+   until the pole sits at h; f is the holding force.
+3. *Linkers without kinetics* are solved to their steady state: the shape
+   is minimised at a given phi(a), phi is set to phi_eq(z) of that shape on
+   the material coordinate, and so on until phi stops changing (a damped
+   fixed-point iteration; the count is reported).
+
+"Converged" means every one of these loops met its tolerance: the scaled
+gradient below ``solver.gtol``, the pole within ``1e-7 |h|`` of its
+height, and phi changing by less than ``PHI_TOL``.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy
+
+from . import analytic, grid, guess, model
+from .fields import MaterialField
+from .minimize import minimize
+from .problem import Problem
+from .units import KBT
+
+__all__ = ["Equilibrium", "solve", "solve_on_grid", "stage_nodes", "PHI_TOL", "POLE_TOL"]
+
+#: Fixed-point tolerance on phi (max change at the nodes between iterations).
+PHI_TOL = 1e-7
+#: Relative tolerance on the pole height under pole-height control.
+POLE_TOL = 1e-7
+#: Iterations allowed for the linker fixed point and the pole multiplier.
+MAX_OUTER = 200
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """An equilibrium shape and how it was found.
+
+    Attributes
+    ----------
+    scene : Scene
+    problem : Problem
+        The final problem (its node distribution and terms).
+    x : (n,) float
+        Segment angles, rad.
+    profile : Profile
+        Geometry of the shape (numpy arrays).
+    C : (n+1,) float
+        Spontaneous curvature at the nodes, 1/nm (zeros without a coat).
+    phi : (n+1,) float or None
+        Bound-linker fraction at the nodes (None without linkers).
+    energy : dict
+        Energy of each modelled term and "total", pN nm.  Pole-height
+        control's constraint term is not physical energy and is not listed.
+    converged : bool
+    scaled_gradient : float
+    iterations, evaluations : int
+        L-BFGS iterations and energy evaluations over all stages and loops.
+    pole_force : float or None
+        Force holding a prescribed pole height, pN (positive pulls outward).
+    linker_iterations : int or None
+        Fixed-point iterations of the linker steady state (last stage).
+    pole_iterations : int or None
+        Multiplier updates of pole-height control (last stage).
+    stages : list of dict
+        Nodes, iterations and convergence of each coarse-to-fine stage.
+    wall_time_s : float
+    message : str
+    """
+
+    scene: object
+    problem: Problem
+    x: numpy.ndarray
+    profile: object
+    C: numpy.ndarray
+    phi: object
+    energy: dict
+    converged: bool
+    scaled_gradient: float
+    iterations: int
+    evaluations: int
+    pole_force: object
+    linker_iterations: object
+    pole_iterations: object
+    stages: list = field(default_factory=list)
+    wall_time_s: float = 0.0
+    message: str = ""
+
+    @property
+    def nodes(self):
+        """Number of profile nodes (segments + 1)."""
+        return self.x.size + 1
+
+    @property
+    def pole_height(self):
+        """Height of the pole above the cortex plane, nm."""
+        return float(self.profile.z[0])
+
+    @property
+    def z_max(self):
+        """Largest height on the profile, nm."""
+        return float(numpy.max(self.profile.z))
+
+    @property
+    def overhang(self):
+        """True where the tangent passes the vertical somewhere (r decreasing)."""
+        return bool(numpy.any(numpy.cos(self.x) < 0.0))
+
+    @property
+    def neck_radius(self):
+        """Narrowest radius beyond the overhang, nm, or None without one."""
+        return neck_radius(self.profile.r, self.x)
+
+
+def neck_radius(r, psi):
+    """Radius at the first local minimum of r after the first overhang.
+
+    Parameters
+    ----------
+    r : (n+1,) float
+        Node radii, pole first.
+    psi : (n,) float
+        Segment angles.
+    """
+    back = numpy.flatnonzero(numpy.cos(psi) < 0.0)
+    if back.size == 0:
+        return None
+    start = back[0]
+    forward = numpy.flatnonzero(numpy.cos(psi[start:]) >= 0.0)
+    end = start + (forward[0] if forward.size else psi.size - start)
+    return float(r[end])
+
+
+def stage_nodes(segments, from_flat=True, adaptive=True):
+    """Segment counts of the coarse-to-fine stages, ending at ``segments``.
+
+    From a flat start: a quarter, a half, then all (none below 40); from a
+    shaped guess: straight to all.  An adaptive distribution then solves
+    once more at full size on a distribution adapted to that solution.
+    """
+    counts = [segments]
+    if from_flat:
+        counts = sorted({max(40, segments // 4), max(40, segments // 2), segments})
+        counts = [c for c in counts if c <= segments]
+    if adaptive:
+        counts.append(segments)
+    return counts
+
+
+def _pole_stiffness(scene):
+    f0 = analytic.tether_force(scene.membrane.kappa, scene.membrane.tension)
+    return 10.0 * f0 / abs(scene.pole.height)
+
+
+def _make_problem(scene, dt, phi, multiplier, stiffness):
+    return Problem(
+        dt=dt,
+        area=scene.membrane.area,
+        terms=model.build_terms(scene, phi, multiplier, stiffness),
+        kappa=scene.membrane.kappa,
+    )
+
+
+@dataclass
+class _Tally:
+    iterations: int = 0
+    evaluations: int = 0
+    pole_iterations: int = 0
+    linker_iterations: int = 0
+
+
+def _solve_mechanics(scene, dt, x, phi, multiplier, tally):
+    """Minimise at a fixed phi; with pole-height control, iterate the multiplier."""
+    s = scene.solver
+    if scene.pole is None:
+        prob = _make_problem(scene, dt, phi, 0.0, 0.0)
+        m = minimize(prob, x, s.gtol, s.maxiter, s.history)
+        tally.iterations += m.iterations
+        tally.evaluations += m.evaluations
+        return prob, m, 0.0, True
+    h = scene.pole.height
+    mu = _pole_stiffness(scene)
+    held = False
+    for k in range(MAX_OUTER):
+        prob = _make_problem(scene, dt, phi, multiplier, mu)
+        m = minimize(prob, x, s.gtol, s.maxiter, s.history)
+        tally.iterations += m.iterations
+        tally.evaluations += m.evaluations
+        x = m.x
+        gap = float(prob.profile(x).z[0] - h)
+        multiplier = multiplier - mu * gap
+        tally.pole_iterations = k + 1
+        if abs(gap) <= POLE_TOL * abs(h):
+            held = True
+            break
+    # Re-solve is not needed: the multiplier after the update is the
+    # derivative of the physical energy with respect to the pole height.
+    return prob, m, multiplier, held
+
+
+def _phi_steady(scene, profile):
+    lk = scene.linkers
+    return analytic.phi_eq(profile.z, lk.stiffness, lk.bond_length, lk.zeta, KBT)
+
+
+def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None):
+    """Equilibrium on one node distribution, warm-started from ``x``.
+
+    With linkers and no ``phi`` given (and no fixed phi in the scene), the
+    linker steady state is found by fixed-point iteration.
+
+    Parameters
+    ----------
+    scene : Scene
+    dt : (n,) float
+        Node distribution.
+    x : (n,) float
+        Starting segment angles.
+    phi : field or None
+        A given bound fraction (held fixed), e.g. from the kinetics.
+    multiplier : float
+        Starting holding force for pole-height control, pN.
+
+    Returns
+    -------
+    prob, minimum, multiplier, phi_field, ok : tuple
+        ``ok`` is False when the pole or linker loop did not meet its
+        tolerance.
+    """
+    tally = tally if tally is not None else _Tally()
+    steady = scene.linkers is not None and phi is None and scene.linkers.phi is None
+    if scene.linkers is not None and phi is None:
+        phi = model.initial_phi(scene)
+    if not steady:
+        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally)
+        return prob, m, multiplier, phi, held
+    relax = 1.0
+    last_change = numpy.inf
+    ok = False
+    tally.linker_iterations = 0
+    for k in range(MAX_OUTER):
+        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally)
+        x = m.x
+        p = prob.profile(x)
+        old = phi.at(p.a_node)
+        target = _phi_steady(scene, p)
+        change = float(numpy.max(numpy.abs(target - old)))
+        tally.linker_iterations = k + 1
+        if change <= PHI_TOL:
+            ok = held and m.converged
+            break
+        if change > last_change:
+            relax = max(0.1, 0.5 * relax)  # oscillation: damp the update
+        last_change = change
+        phi = MaterialField(p.a_node, old + relax * (target - old))
+    return prob, m, multiplier, phi, ok
+
+
+def solve(scene, x0=None, dt0=None, phi=None, progress=None):
+    """Mechanical equilibrium of a static scene.
+
+    Parameters
+    ----------
+    scene : Scene
+    x0, dt0 : (m,) float, optional
+        A warm start: segment angles and their node distribution (any m).
+        Given both, the coarse-to-fine stages are skipped.
+    phi : field, optional
+        Hold the bound-linker fraction at this field instead of solving for
+        the steady state.
+    progress : callable, optional
+        Called with a short message after each stage.
+
+    Returns
+    -------
+    Equilibrium
+    """
+    t_start = time.perf_counter()
+    n = scene.mesh.nodes - 1  # segments
+    adaptive = scene.mesh.distribution == "adaptive"
+    area = scene.membrane.area
+    if x0 is not None and dt0 is not None:
+        counts = stage_nodes(n, from_flat=False, adaptive=adaptive)
+        dt = numpy.asarray(dt0, float)
+        x = numpy.asarray(x0, float)
+    else:
+        dt, x = guess.initial_guess(scene, n)
+        counts = stage_nodes(n, from_flat=not numpy.any(x), adaptive=adaptive)
+        if counts[0] != n:
+            dt, x = guess.initial_guess(scene, counts[0])
+    multiplier = 0.0
+    if scene.pole is not None:
+        multiplier = float(analytic.tether_force(scene.membrane.kappa, scene.membrane.tension))
+    tally = _Tally()
+    stages = []
+    prob = None
+    for count in counts:
+        if prob is not None or dt.size != count:
+            if adaptive and prob is not None:
+                p = prob.profile(x)
+                dt_new = grid.adapted(p.s, p.c1, count)
+            else:
+                dt_new = grid.uniform(count)
+            x = grid.resample_angles(dt, x, dt_new)
+            dt = dt_new
+        before = tally.iterations
+        prob, m, multiplier, phi_field, ok = solve_on_grid(scene, dt, x, phi, multiplier, tally)
+        x = m.x
+        stages.append(
+            {
+                "nodes": count + 1,
+                "iterations": tally.iterations - before,
+                "converged": bool(m.converged and ok),
+                "scaled_gradient": m.scaled_gradient,
+            }
+        )
+        if progress is not None:
+            progress(f"stage {len(stages)}/{len(counts)}: {count + 1} nodes, {stages[-1]['iterations']} iterations")
+        phi = phi if phi is not None else None  # a given phi stays given
+    return _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start)
+
+
+def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start):
+    p = prob.profile(x)
+    coat = model.coat_of(scene)
+    C = coat.at(p.a_node) if coat is not None else numpy.zeros_like(p.r)
+    phi_nodes = phi_field.at(p.a_node) if scene.linkers is not None else None
+    parts = prob.breakdown(x)
+    parts.pop("total")
+    parts.pop("pole", None)
+    parts["total"] = float(sum(parts.values()))
+    converged = bool(m.converged and ok)
+    notes = [m.message]
+    if scene.pole is not None and tally.pole_iterations >= MAX_OUTER:
+        notes.append("pole height not reached")
+    if scene.linkers is not None and tally.linker_iterations >= MAX_OUTER:
+        notes.append("linker steady state not reached")
+    return Equilibrium(
+        scene=scene,
+        problem=prob,
+        x=x,
+        profile=p,
+        C=numpy.asarray(C, float),
+        phi=None if phi_nodes is None else numpy.asarray(phi_nodes, float),
+        energy=parts,
+        converged=converged,
+        scaled_gradient=m.scaled_gradient,
+        iterations=tally.iterations,
+        evaluations=tally.evaluations,
+        pole_force=float(multiplier) if scene.pole is not None else None,
+        linker_iterations=tally.linker_iterations if scene.linkers is not None else None,
+        pole_iterations=tally.pole_iterations if scene.pole is not None else None,
+        stages=stages,
+        wall_time_s=time.perf_counter() - t_start,
+        message="; ".join(notes),
+    )

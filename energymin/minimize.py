@@ -1,0 +1,209 @@
+"""L-BFGS minimisation with autograd gradients and an honest convergence test.
+
+scipy's L-BFGS-B stops for several reasons: the projected gradient is
+small, the relative reduction of the objective is small (``ftol``), the
+line search could not make progress, or it ran out of iterations.  Only
+the first means a minimum, and its threshold depends on the scale of the
+energy, which spans many orders between a near-flat patch under a small
+force and a tether.  Here:
+
+* the unknowns are preconditioned by the stiffness estimate
+  (:meth:`~energymin.problem.Problem.stiffness`), y_j = psi_j sqrt(D_j);
+* the relative-reduction stop and scipy's own gradient stop are off;
+* after every iteration the scale-free measure
+  :meth:`~energymin.problem.Problem.scaled_gradient` is computed and the
+  run stops once it is below ``gtol``: that, and only that, is
+  *converged*;
+* a line-search failure above the tolerance is retried from the point
+  reached with a fresh history (and a fresh preconditioner), a few times.
+"""
+
+from dataclasses import dataclass
+
+import numpy
+from autograd import value_and_grad
+from scipy.optimize import minimize as _scipy_minimize
+
+__all__ = ["Minimum", "minimize", "check_gradient"]
+
+
+@dataclass(frozen=True)
+class Minimum:
+    """What the minimiser found, and why it stopped.
+
+    Attributes
+    ----------
+    x : (n,) float
+        Unknowns at the end.
+    energy : float
+        Total energy there, pN nm.
+    scaled_gradient : float
+        The convergence measure (dimensionless).
+    converged : bool
+        ``scaled_gradient <= gtol``.
+    iterations, evaluations, restarts : int
+    message : str
+        The verdict and scipy's last message.
+    """
+
+    x: numpy.ndarray
+    energy: float
+    scaled_gradient: float
+    converged: bool
+    iterations: int
+    evaluations: int
+    restarts: int
+    message: str
+
+
+class _Objective:
+    """Energy and gradient in the preconditioned unknowns, with the last
+    gradient kept for the convergence test."""
+
+    def __init__(self, problem, scale):
+        self.problem = problem
+        self.scale = scale  # x = y * scale
+        self.energy_scale = problem.kappa
+        self._vg = value_and_grad(problem.energy)
+        self.last_x = None
+        self.last_grad = None
+        self.last_value = None
+        self.nfev = 0
+
+    def _reject(self, y):
+        # scipy's L-BFGS-B stops at an infinite value; a large finite one
+        # makes its line search back off (interpolating a shorter step).
+        base = 0.0 if self.last_value is None else abs(self.last_value)
+        return 1e6 * (1.0 + base), numpy.zeros_like(y)
+
+    def __call__(self, y):
+        x = y * self.scale
+        self.nfev += 1
+        if not self.problem.admissible(x):
+            return self._reject(y)
+        value, grad = self._vg(x)
+        if not numpy.isfinite(value) or not numpy.all(numpy.isfinite(grad)):
+            return self._reject(y)
+        value = value / self.energy_scale
+        self.last_x, self.last_grad, self.last_value = x, grad, value
+        return value, grad * self.scale / self.energy_scale
+
+
+def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
+    """Minimise ``problem.energy`` from ``x0`` with preconditioned L-BFGS.
+
+    Parameters
+    ----------
+    problem : Problem
+    x0 : (n,) float
+        Starting unknowns (segment angles, rad).
+    gtol : float
+        Tolerance on :meth:`Problem.scaled_gradient`.
+    maxiter : int
+        Iterations allowed in total (over restarts).
+    history : int
+        Number of L-BFGS correction pairs kept (scipy's ``maxcor``).
+    max_restarts : int
+        Fresh-history restarts after a line-search failure.
+
+    Returns
+    -------
+    Minimum
+    """
+    x = numpy.asarray(x0, float).copy()
+    nit = nfev = restarts = 0
+    message = ""
+    sg = numpy.inf
+    while True:
+        stiffness = problem.stiffness(x)
+        # A unit step in the scaled unknowns turns no segment by more than 1 rad.
+        scale = numpy.sqrt(numpy.min(stiffness) / stiffness)
+        objective = _Objective(problem, scale)
+
+        def check(intermediate_result):
+            # Called by scipy after each iteration; the last evaluation is at
+            # the accepted point.
+            if objective.last_grad is None:
+                return
+            if problem.scaled_gradient(objective.last_x, objective.last_grad, stiffness) <= gtol:
+                raise StopIteration
+
+        # Converged already (a warm start at the answer)?
+        objective(x / scale)
+        if objective.last_grad is not None and (
+            problem.scaled_gradient(x, objective.last_grad, stiffness) <= gtol
+        ):
+            message = "already converged at the start"
+            nfev += objective.nfev
+            break
+        res = _scipy_minimize(
+            objective,
+            x / scale,
+            jac=True,
+            method="L-BFGS-B",
+            callback=check,
+            options={
+                "maxiter": max(1, maxiter - nit),
+                "maxcor": history,
+                "ftol": 0.0,
+                "gtol": 0.0,
+                "maxls": 40,
+                "maxfun": 10 * maxiter,
+            },
+        )
+        nit += int(res.nit)
+        nfev += objective.nfev
+        message = str(res.message)
+        x_end = res.x * scale
+        if numpy.all(numpy.isfinite(x_end)):
+            x = x_end
+        value, grad = value_and_grad(problem.energy)(x)
+        sg = problem.scaled_gradient(x, grad)
+        if sg <= gtol or nit >= maxiter or restarts >= max_restarts:
+            break
+        restarts += 1
+    value, grad = value_and_grad(problem.energy)(x)
+    sg = problem.scaled_gradient(x, grad)
+    converged = bool(sg <= gtol and numpy.isfinite(value))
+    verdict = "converged" if converged else f"not converged (scaled gradient {sg:.3g} > {gtol:.3g})"
+    return Minimum(
+        x=x,
+        energy=float(value),
+        scaled_gradient=float(sg),
+        converged=converged,
+        iterations=nit,
+        evaluations=nfev,
+        restarts=restarts,
+        message=f"{verdict}; scipy: {message}",
+    )
+
+
+def check_gradient(problem, x, step=1e-6, rtol=1e-5):
+    """Compare the autograd gradient of ``problem.energy`` with central differences.
+
+    Parameters
+    ----------
+    problem : Problem
+    x : (n,) float
+        Where to check.
+    step : float
+        Finite-difference step, rad.
+    rtol : float
+        Allowed error relative to the largest gradient component.
+
+    Returns
+    -------
+    ok : bool
+    max_error : float
+        max_j |g_autograd - g_fd| / max_j |g_fd|.
+    """
+    x = numpy.asarray(x, float)
+    _, grad = value_and_grad(problem.energy)(x)
+    fd = numpy.empty_like(x)
+    for j in range(x.size):
+        e = numpy.zeros_like(x)
+        e[j] = step
+        fd[j] = (problem.energy(x + e) - problem.energy(x - e)) / (2 * step)
+    denom = max(numpy.max(numpy.abs(fd)), 1e-300)
+    err = float(numpy.max(numpy.abs(grad - fd)) / denom)
+    return err <= rtol, err

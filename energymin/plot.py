@@ -1,0 +1,343 @@
+"""Figures of a finished run (PNG), drawn with matplotlib.
+
+The functions never touch pyplot's global state nor the backend: when no axes is
+given they draw into a fresh :class:`matplotlib.figure.Figure` attached to an Agg
+canvas, so they work headless and do not disturb notebooks. Pass ``ax=`` to draw into
+your own axes (e.g. from ``plt.subplots()``).
+
+* :func:`plot_profile` - the membrane, mirrored about the symmetry axis, optionally
+  coloured by phi (or C, H, ...).
+* :func:`plot_curvature` - H and C against arclength.
+* :func:`plot_run` - writes ``profile.png`` and ``curvature.png`` into a run folder.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+from . import io as _io
+
+__all__ = [
+    "plot_profile",
+    "plot_curvature",
+    "plot_run",
+    "zoom_radius",
+    "COLOR_LABELS",
+]
+
+#: Colour-bar labels for the quantities a profile can be coloured by.
+COLOR_LABELS = {
+    "phi": "phi (bound fraction)",
+    "C": "C, spontaneous curvature (1/nm)",
+    "H": "H, mean curvature (1/nm)",
+    "psi": "psi (rad)",
+    "z": "z (nm)",
+}
+
+#: A zoom panel is added when the deformed region is smaller, in width and height,
+#: than this fraction of the full view's width (2 r_edge).
+ZOOM_FRACTION = 0.4
+#: |z| above this fraction of max |z| counts as "deformed" for the zoom.
+ZOOM_THRESHOLD = 0.01
+#: Zoom half-width = ZOOM_MARGIN * radius of the deformed region.
+ZOOM_MARGIN = 1.3
+
+_CORTEX_STYLE = dict(color="0.6", lw=0.8, zorder=0)
+_AXIS_STYLE = dict(color="0.8", lw=0.6, ls=":", zorder=0)
+
+
+def _new_axes(figsize=(6.4, 4.8)):
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig.add_subplot()
+
+
+def _profile_dict(profile: Any) -> Mapping[str, Any]:
+    """Accept a dict of arrays or anything with a ``.profile`` dict (io.SavedRun)."""
+    if hasattr(profile, "profile") and not isinstance(profile, Mapping):
+        profile = profile.profile
+    for key in ("s", "r", "z"):
+        if key not in profile:
+            raise KeyError(f"profile has no {key!r} column")
+    return profile
+
+
+def _column(profile: Mapping[str, Any], name: str | None) -> np.ndarray | None:
+    """The column as a float array, or None when absent / all NaN."""
+    if not name or profile.get(name) is None:
+        return None
+    arr = np.asarray(profile[name], dtype=float)
+    if arr.size == 0 or np.all(np.isnan(arr)):
+        return None
+    return arr
+
+
+def _mirror(r: np.ndarray, *cols: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Points of the full section: (-r, .) from edge to pole, then (r, .) pole to edge.
+
+    The pole node (r = 0) is not duplicated.
+    """
+    skip_pole = bool(r.size) and r[0] == 0.0
+
+    def mirrored(a, sign):
+        back = a[:0:-1] if skip_pole else a[::-1]  # edge -> pole (pole node dropped)
+        return np.concatenate([sign * back, a])
+
+    return (mirrored(r, -1.0),) + tuple(mirrored(c, 1.0) for c in cols)
+
+
+def _clim(name: str, values: np.ndarray) -> tuple[float, float]:
+    if name == "phi":
+        return 0.0, 1.0
+    lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+    if lo == hi:
+        pad = abs(lo) * 0.05 or 1.0
+        lo, hi = lo - pad, hi + pad
+    return lo, hi
+
+
+def plot_profile(
+    profile: Mapping[str, Any],
+    ax=None,
+    color_by: str | None = "phi",
+    *,
+    cmap: str = "viridis",
+    clim: tuple[float, float] | None = None,
+    colorbar: bool = True,
+    lw: float = 2.0,
+) -> list:
+    """Draw the membrane section, mirrored about the symmetry axis.
+
+    ``profile`` is a dict with (n,) arrays ``s``, ``r``, ``z`` from pole to edge (and
+    optionally ``phi``, ``C``, ``H``), e.g. :func:`energymin.io.read_profile`'s result.
+    If ``color_by`` names a column present and not all NaN, the line is a
+    :class:`~matplotlib.collections.LineCollection` coloured by it (``cmap``; limits
+    ``clim``, default [0, 1] for phi and the data range otherwise) with a colour bar
+    when ``colorbar``; else a plain line. The cortex plane z = 0 is a thin grey line.
+    Equal aspect (adjustable limits), labels "r (nm)", "z (nm)".
+
+    Returns the list of artists made: the line (Line2D or LineCollection), the cortex
+    line, the symmetry-axis line, and the colour bar if one was drawn.
+    """
+    profile = _profile_dict(profile)
+    if ax is None:
+        ax = _new_axes()
+    r = np.asarray(profile["r"], dtype=float)
+    z = np.asarray(profile["z"], dtype=float)
+    c = _column(profile, color_by)
+
+    artists: list = []
+    if c is None:
+        x, y = _mirror(r, z)
+        (line,) = ax.plot(x, y, color="C0", lw=lw * 0.75, solid_capstyle="round")
+        artists.append(line)
+    else:
+        x, y, cv = _mirror(r, z, c)
+        pts = np.column_stack([x, y])
+        segs = np.stack([pts[:-1], pts[1:]], axis=1)
+        vals = 0.5 * (cv[:-1] + cv[1:])
+        lo, hi = clim if clim is not None else _clim(color_by, cv)
+        lc = LineCollection(segs, cmap=cmap, linewidths=lw, capstyle="round")
+        lc.set_array(vals)
+        lc.set_clim(lo, hi)
+        ax.add_collection(lc, autolim=True)
+        ax.autoscale_view()
+        artists.append(lc)
+    artists.append(ax.axhline(0.0, **_CORTEX_STYLE))
+    artists.append(ax.axvline(0.0, **_AXIS_STYLE))
+    if c is not None and colorbar:
+        cb = ax.figure.colorbar(artists[0], ax=ax)
+        cb.set_label(COLOR_LABELS.get(color_by, color_by))
+        artists.append(cb)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("r (nm)")
+    ax.set_ylabel("z (nm)")
+    return artists
+
+
+def plot_curvature(profile: Mapping[str, Any], ax=None) -> list:
+    """Plot H and C (1/nm) against arclength s (nm) on one axes, with a legend.
+
+    Columns absent or all NaN are skipped. Returns the lines made and the legend.
+    """
+    profile = _profile_dict(profile)
+    if ax is None:
+        ax = _new_axes()
+    s = np.asarray(profile["s"], dtype=float)
+    artists: list = []
+    for name, label, style in (
+        ("H", "H, mean curvature", dict(color="C0", lw=1.5)),
+        ("C", "C, spontaneous curvature", dict(color="C3", lw=1.5, ls="--")),
+    ):
+        col = _column(profile, name)
+        if col is not None:
+            (line,) = ax.plot(s, col, label=label, **style)
+            artists.append(line)
+    artists.append(ax.axhline(0.0, **_CORTEX_STYLE))
+    ax.set_xlabel("s (nm)")
+    ax.set_ylabel("curvature (1/nm)")
+    if len(artists) > 1:
+        artists.append(ax.legend(loc="best"))
+    return artists
+
+
+def zoom_radius(profile: Mapping[str, Any]) -> float | None:
+    """Half-width (nm) of a zoom onto the deformed region, or None if not worth it.
+
+    The deformed region is where |z| > ZOOM_THRESHOLD * max |z|; a zoom is proposed
+    when both its width (2 r) and its height are below ZOOM_FRACTION of the full
+    view's width 2 r_edge (a tall tether is visible unzoomed; a small bud is not).
+    """
+    profile = _profile_dict(profile)
+    r = np.asarray(profile["r"], dtype=float)
+    z = np.abs(np.asarray(profile["z"], dtype=float))
+    if r.size == 0 or not np.isfinite(z).any():
+        return None
+    zmax = np.nanmax(z)
+    r_edge = np.nanmax(r)
+    if not zmax > 0 or not r_edge > 0:
+        return None
+    r_def = float(np.nanmax(r[z > ZOOM_THRESHOLD * zmax]))
+    z_signed = np.asarray(profile["z"], dtype=float)
+    z_extent = float(np.nanmax(z_signed) - min(0.0, np.nanmin(z_signed)))
+    # the full view is 2 r_edge wide: zoom only if the shape is small in both directions
+    if max(2.0 * r_def, z_extent) >= ZOOM_FRACTION * 2.0 * r_edge:
+        return None
+    return min(r_edge, max(ZOOM_MARGIN * r_def, 1e-6 * r_edge))
+
+
+#: A zoom window flatter than this (height / width) is drawn with a stretched z axis.
+FLAT_ZOOM_RATIO = 0.2
+
+
+def _apply_zoom(ax, profile: Mapping[str, Any], half_width: float) -> bool:
+    """Zoom ``ax`` onto |r| < half_width; True if the z axis had to be stretched."""
+    r = np.asarray(profile["r"], dtype=float)
+    z = np.asarray(profile["z"], dtype=float)
+    inside = r <= half_width
+    zlo = min(0.0, float(np.nanmin(z[inside])))
+    zhi = max(0.0, float(np.nanmax(z[inside])))
+    pad = 0.08 * max(zhi - zlo, 1e-9)
+    stretched = (zhi - zlo + 2 * pad) < FLAT_ZOOM_RATIO * 2 * half_width
+    if stretched:
+        # a shallow shape to scale would be a thin strip: drop the equal aspect
+        ax.set_aspect("auto")
+    else:
+        # both limits are fixed here, so keep the aspect by shaping the box instead
+        ax.set_aspect("equal", adjustable="box")
+    ax.set_xlim(-half_width, half_width)
+    ax.set_ylim(zlo - pad, zhi + pad)
+    return stretched
+
+
+def _save(fig: Figure, path: Path, dpi: int) -> Path:
+    """Save a PNG atomically (temp file in the same folder, then rename)."""
+    tmp = path.with_name(f".{path.stem}.tmp-{secrets.token_hex(4)}{path.suffix}")
+    try:
+        fig.savefig(tmp, format="png", dpi=dpi)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def _color_for_run(run: _io.SavedRun) -> str | None:
+    """phi when the scene models linkers, else C when it has a coat, else plain."""
+    scene = run.scene
+    if "linkers" in scene and _column(run.profile, "phi") is not None:
+        return "phi"
+    c = _column(run.profile, "C")
+    if "curvature" in scene and c is not None and np.nanmax(c) != np.nanmin(c):
+        return "C"
+    return None
+
+
+def _title(run: _io.SavedRun) -> str:
+    sm = run.summary
+    parts = [run.name]
+    zmax = sm.get("z_max")
+    if isinstance(zmax, (int, float)):
+        parts.append(f"z_max = {zmax:.4g} nm")
+    if sm.get("overhang") is not None:
+        parts.append("overhang" if sm["overhang"] else "no overhang")
+    if sm.get("converged") is not None:
+        parts.append("converged" if sm["converged"] else "NOT converged")
+    return ", ".join(parts)
+
+
+def plot_run(outdir: str | os.PathLike, dpi: int = 150) -> list[Path]:
+    """Write ``profile.png`` and ``curvature.png`` of a finished run into ``outdir``.
+
+    The profile is coloured by phi when the summary's scene has a "linkers" table and
+    phi is present (by C when it has a "curvature" table instead; plain otherwise).
+    When the deformed region (|z| > 1% of max |z|) is much smaller than the patch
+    (see :func:`zoom_radius`), both figures get a second panel zoomed onto it.
+    Returns the paths written.
+    """
+    outdir = Path(outdir)
+    run = _io.read_run(outdir)
+    prof = run.profile
+    color_by = _color_for_run(run)
+    half = zoom_radius(prof)
+    title = _title(run)
+    ncols = 2 if half is not None else 1
+    paths = []
+
+    # profile.png
+    fig = Figure(figsize=(6.0 * ncols + 1.0, 5.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, ncols, squeeze=False)[0]
+    mappable = None
+    for i, ax in enumerate(axes):
+        arts = plot_profile(prof, ax=ax, color_by=color_by, colorbar=False)
+        if color_by is not None:
+            mappable = arts[0]
+    r_edge = float(np.nanmax(prof["r"]))
+    if half is not None:
+        axes[0].set_title(f"full patch (r_edge = {r_edge:.4g} nm)")
+        stretched = _apply_zoom(axes[1], prof, half)
+        note = " (z axis stretched)" if stretched else ""
+        axes[1].set_title(f"zoom: |r| < {half:.4g} nm{note}")
+    if mappable is not None:
+        cb = fig.colorbar(mappable, ax=list(axes))
+        cb.set_label(COLOR_LABELS.get(color_by, color_by))
+    fig.suptitle(title)
+    paths.append(_save(fig, outdir / "profile.png", dpi))
+
+    # curvature.png
+    fig = Figure(figsize=(6.0 * ncols, 4.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, ncols, squeeze=False)[0]
+    for ax in axes:
+        plot_curvature(prof, ax=ax)
+    if half is not None:
+        s = np.asarray(prof["s"], dtype=float)
+        r = np.asarray(prof["r"], dtype=float)
+        inside = r <= half
+        # arclength up to the first node beyond the zoom radius (overhangs included)
+        s_hi = float(s[np.argmax(~inside)]) if (~inside).any() else float(s[-1])
+        axes[0].set_title("whole profile")
+        axes[1].set_xlim(float(s[0]), s_hi)
+        H = _column(prof, "H")
+        C = _column(prof, "C")
+        vals = [v[s <= s_hi] for v in (H, C) if v is not None]
+        if vals:
+            v = np.concatenate(vals)
+            v = v[np.isfinite(v)]
+            if v.size:
+                lo, hi = min(0.0, v.min()), max(0.0, v.max())
+                pad = 0.08 * (hi - lo or 1.0)
+                axes[1].set_ylim(lo - pad, hi + pad)
+        axes[1].set_title(f"zoom: s < {s_hi:.4g} nm")
+    fig.suptitle(title)
+    paths.append(_save(fig, outdir / "curvature.png", dpi))
+    return paths

@@ -1,0 +1,232 @@
+"""Geometry of an axisymmetric polyline profile.
+
+The membrane is a surface of revolution about the z axis.  Its generating
+curve (the *profile*) is a polyline of ``n + 1`` nodes from the pole
+(node 0, on the axis) to the patch edge (node ``n``, on the cortex plane
+z = 0).  The unknowns are the tangent angles of the ``n`` segments,
+
+    r' = cos(psi),  z' = sin(psi),
+
+so that the pole sits exactly on the axis (``r[0] = 0``) and the edge
+exactly on the plane (``z[n] = 0``) for any values of the unknowns.  The
+boundary conditions psi = 0 at the pole and at the edge enter the
+curvatures at the end nodes.
+
+Curvatures live on the nodes, on the *dual cell* of each node, which runs
+from the midpoint of the segment before it to the midpoint of the segment
+after it (half cells at the two ends).  With segment angles ``psi_j``
+(the exact tangent at the segment midpoint for a circle) and dual lengths
+``h_i = (l_{i-1} + l_i) / 2``:
+
+    c1_i = (psi_i - psi_{i-1}) / h_i          meridional curvature
+    c2_i = sin(psibar_i) / r_i                parallel curvature
+    H_i  = -(c1_i + c2_i) / 2                 mean curvature
+
+``psibar_i`` is the mean of the two adjacent segment angles.  At the pole
+``sin(psi)/r -> psi_s`` so ``c2_0 = c1_0``; the sign makes a cap that
+bulges toward +z have ``H > 0`` (a sphere of radius R: ``H = +1/R``).
+Each dual cell's area is the exact area of the two half frustums it spans,
+so the cell areas add up to the exact area of the revolved polyline.
+
+All functions are written for autograd: no in-place assignment, and every
+division by r is guarded with the double-``where`` idiom so that no NaN
+reaches a gradient.
+"""
+
+from collections import namedtuple
+
+import autograd.numpy as np
+
+__all__ = [
+    "Profile",
+    "build_profile",
+    "lengths_for_area",
+    "angles_from_points",
+    "safe_divide",
+]
+
+Profile = namedtuple(
+    "Profile",
+    [
+        "r",  # (n+1,) node radii, nm; r[0] = 0
+        "z",  # (n+1,) node heights, nm; z[-1] = 0
+        "s",  # (n+1,) arclength from the pole at the nodes, nm
+        "psi",  # (n,) segment tangent angles, rad
+        "lengths",  # (n,) segment lengths, nm
+        "psi_node",  # (n+1,) tangent angle at the nodes, rad
+        "cell_length",  # (n+1,) dual-cell arclength h_i, nm
+        "c1",  # (n+1,) meridional curvature d psi / ds, 1/nm
+        "c2",  # (n+1,) parallel curvature sin(psi) / r, 1/nm
+        "H",  # (n+1,) mean curvature, 1/nm, positive for a cap toward +z
+        "cell_area",  # (n+1,) dual-cell areas, nm^2
+        "a_node",  # (n+1,) area coordinate (area from the pole) at the nodes, nm^2
+        "a_mid",  # (n,) area coordinate at the segment midpoints, nm^2
+        "area",  # scalar, total area, nm^2
+        "volume",  # scalar, volume between the surface and z = 0, nm^3
+        "excess_area",  # scalar, area - pi r_edge^2, nm^2
+    ],
+)
+
+
+def safe_divide(num, den, mask, fill):
+    """``num / den`` where ``mask`` is False, ``fill`` where it is True.
+
+    The double-``where`` idiom: the denominator is replaced by 1 under the
+    mask *before* dividing, so neither the value nor the gradient of the
+    discarded branch can be NaN or inf.
+
+    Parameters
+    ----------
+    num, den : (m,) float
+    mask : (m,) bool
+        Entries where the quotient is not to be formed.
+    fill : (m,) float or float
+        Value used where ``mask`` is True.
+    """
+    den_safe = np.where(mask, 1.0, den)
+    return np.where(mask, fill, num / den_safe)
+
+
+def _cumsum0(x):
+    """Cumulative sum with a leading zero: (n,) -> (n+1,)."""
+    return np.concatenate([np.zeros(1), np.cumsum(x)])
+
+
+def build_profile(psi, lengths, closed=False, psi_end=0.0):
+    """Nodes, curvatures, cell areas and volume of a polyline profile.
+
+    Parameters
+    ----------
+    psi : (n,) float
+        Tangent angle of each segment, rad, measured from the +r direction
+        toward +z.  A cap bulging toward +z has ``psi < 0``.
+    lengths : (n,) float
+        Segment lengths, nm, all > 0.
+    closed : bool
+        If True the last node is a second pole on the axis (a closed
+        surface such as a sphere); otherwise it is the patch edge.
+    psi_end : float
+        Tangent angle at the last node (0 at a patch edge, -pi at the far
+        pole of a closed profile traversed as psi decreases).
+
+    Returns
+    -------
+    Profile
+        The geometry; see the field comments of :data:`Profile`.  The edge
+        node is placed on z = 0 (``z[-1] == 0``).
+    """
+    n = psi.shape[0]
+    dr = lengths * np.cos(psi)
+    dz = lengths * np.sin(psi)
+    r = _cumsum0(dr)
+    zc = _cumsum0(dz)
+    z = zc - zc[-1]
+    s = _cumsum0(lengths)
+
+    zero = np.zeros(1)
+    end = np.ones(1) * psi_end
+    psi_ext = np.concatenate([zero, psi, end])  # (n+2,): pole, segments, edge
+    half = np.concatenate([zero, 0.5 * lengths, zero])  # (n+2,)
+    cell_length = half[:-1] + half[1:]  # (n+1,)
+    c1 = (psi_ext[1:] - psi_ext[:-1]) / cell_length
+    psi_node = np.concatenate([zero, 0.5 * (psi[:-1] + psi[1:]), end])
+
+    on_axis = np.zeros(n + 1, dtype=bool)
+    on_axis[0] = True
+    if closed:
+        on_axis[-1] = True
+    # At a pole sin(psi)/r -> d psi/ds: both principal curvatures agree.
+    c2 = safe_divide(np.sin(psi_node), r, on_axis, c1)
+    H = -0.5 * (c1 + c2)
+
+    # Exact areas of the half frustums on each side of a node.
+    r_mid = 0.5 * (r[:-1] + r[1:])
+    area_lo = np.pi * (r[:-1] + r_mid) * 0.5 * lengths  # half segment after node j
+    area_hi = np.pi * (r_mid + r[1:]) * 0.5 * lengths  # half segment before node j+1
+    cell_area = np.concatenate([area_lo, zero]) + np.concatenate([zero, area_hi])
+    seg_area = area_lo + area_hi
+    a_node = _cumsum0(seg_area)
+    a_mid = a_node[:-1] + area_lo
+
+    # Volume between the surface and the plane z = 0, from the edge to the
+    # pole: sum of pi r^2 dz over the frustums (exact for the polyline).
+    volume = -np.sum(np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3.0 * dz)
+    # area - pi r_edge^2 as a sum of non-negative terms: per segment
+    # pi (r_j + r_j+1) (l_j - dr_j) = 2 pi r_mid l_j (1 - cos psi_j).  Exact
+    # for the polyline and free of the cancellation of the difference.
+    excess_area = np.sum(4.0 * np.pi * r_mid * lengths * np.sin(0.5 * psi) ** 2)
+    return Profile(
+        r=r,
+        z=z,
+        s=s,
+        psi=psi,
+        lengths=lengths,
+        psi_node=psi_node,
+        cell_length=cell_length,
+        c1=c1,
+        c2=c2,
+        H=H,
+        cell_area=cell_area,
+        a_node=a_node,
+        a_mid=a_mid,
+        area=a_node[-1],
+        volume=volume,
+        excess_area=excess_area,
+    )
+
+
+def lengths_for_area(psi, dt, area):
+    """Segment lengths that give a profile of prescribed total area.
+
+    The segment lengths are ``L * dt`` with a common scale ``L``.  The area
+    of the revolved polyline is homogeneous of degree 2 in ``L``, so
+    ``L = sqrt(area / g(psi))`` where ``g`` is the area at ``L = 1``.  This
+    keeps the patch a fixed piece of material while its edge radius is free.
+
+    Parameters
+    ----------
+    psi : (n,) float
+        Segment angles, rad.
+    dt : (n,) float
+        Fractions of the total arclength, positive, summing to 1.
+    area : float
+        Total membrane area of the patch, nm^2.
+
+    Returns
+    -------
+    lengths : (n,) float
+        Segment lengths, nm.
+    """
+    dr = dt * np.cos(psi)
+    r = _cumsum0(dr)
+    g = np.sum(np.pi * (r[:-1] + r[1:]) * dt)
+    return np.sqrt(area / g) * dt
+
+
+def angles_from_points(r, z):
+    """Segment angles and lengths of a polyline given by its nodes.
+
+    Not for differentiated code (it uses arctan2); used to sample analytic
+    shapes and to read profiles written by other codes.
+
+    Parameters
+    ----------
+    r, z : (n+1,) float
+        Node coordinates from the pole, nm.
+
+    Returns
+    -------
+    psi : (n,) float
+        Segment angles in (-pi, pi], unwrapped to be continuous, rad.
+    lengths : (n,) float
+        Segment lengths, nm.
+    """
+    import numpy
+
+    dr = numpy.diff(numpy.asarray(r, float))
+    dz = numpy.diff(numpy.asarray(z, float))
+    lengths = numpy.hypot(dr, dz)
+    if numpy.any(lengths <= 0):
+        raise ValueError("profile has repeated nodes (a segment of zero length)")
+    psi = numpy.unwrap(numpy.arctan2(dz, dr))
+    return psi, lengths

@@ -1,0 +1,1097 @@
+"""Scene files: parse and validate TOML scene descriptions.
+
+A scene file describes one membrane problem: the membrane itself (always), the
+discretisation and solver settings, and each optional energy term as its own
+TOML table. A table that is absent from the file is a term that is not
+modelled, and the corresponding :class:`Scene` field is ``None``.
+
+Everything is checked before anything runs. Every problem raises
+:class:`SceneError`, whose message names the file, the dotted key
+(``membrane.kappa``) and what is allowed there.
+
+Units follow :mod:`energymin.units`: nm, pN, pN nm, s, pN/nm^2, pN/nm.
+
+The schema is table driven: :data:`TABLES` maps each TOML table to its
+dataclass and a list of :class:`KeySpec`; cross-key rules are :class:`Rule`
+entries on the table (:attr:`TableSpec.rules`) and cross-table rules live in
+:data:`SCENE_RULES`. Adding a table (for example the kinetics tables of
+issue 3) means adding a frozen dataclass, a :class:`TableSpec` in
+:data:`TABLES` and a field of the same name on :class:`Scene`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Optional, Sequence
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+from .units import KBT
+
+__all__ = [
+    "SceneError",
+    "Membrane",
+    "Mesh",
+    "Force",
+    "Pole",
+    "Pressure",
+    "Curvature",
+    "Linkers",
+    "Solver",
+    "Scene",
+    "KeySpec",
+    "Rule",
+    "TableSpec",
+    "TABLES",
+    "SCENE_RULES",
+    "load_scene",
+    "scene_from_dict",
+    "scene_to_dict",
+    "validate_scene",
+    "with_changes",
+    "describe",
+]
+
+
+# ---------------------------------------------------------------------------
+# Errors
+# ---------------------------------------------------------------------------
+
+_NOVALUE = object()
+
+
+class SceneError(ValueError):
+    """A scene file or scene dict that cannot be used.
+
+    Parameters
+    ----------
+    source : str
+        The file path, or ``"<dict>"`` for scenes built from a dict.
+    key : str or None
+        Dotted name of the offending entry (``"membrane.kappa"``), a table
+        name (``"pole"``), or ``None`` when the whole file is at fault
+        (missing file, TOML syntax error).
+    allowed : str
+        Human-readable text of what is allowed there, e.g.
+        ``"a number > 0 (pN nm)"``.
+    problem : str, optional
+        What is wrong, when the value alone does not say it.
+    value : object, optional
+        The offending value as read.
+
+    Notes
+    -----
+    ``str(err)`` reads like
+    ``tether.toml: membrane.kappa = -1.0: must be a number > 0 (pN nm)``.
+    """
+
+    def __init__(self, source, key, allowed, problem=None, value=_NOVALUE):
+        self.source = str(source)
+        self.key = key
+        self.allowed = allowed
+        self.problem = problem
+        self.value = None if value is _NOVALUE else value
+        parts = [self.source]
+        if key is not None:
+            label = key
+            if value is not _NOVALUE:
+                label += " = " + _toml_repr(value)
+            parts.append(label)
+        if value is not _NOVALUE:
+            tail = f"must be {allowed}"
+        else:
+            tail = f"allowed: {allowed}"
+        if problem:
+            tail = f"{problem}; {tail}"
+        parts.append(tail)
+        super().__init__(": ".join(parts))
+
+
+def _type_name(value) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, (list, tuple)):
+        return "an array"
+    if isinstance(value, numbers.Integral):
+        return "an integer"
+    if isinstance(value, numbers.Real):
+        return "a float"
+    if value is None:
+        return "null"
+    return f"a {type(value).__name__}"
+
+
+def _toml_repr(value) -> str:
+    """Render a value roughly as it would appear in a TOML file."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        v = float(value)
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(value, Mapping):
+        return "{...}" if value else "{}"
+    if isinstance(value, (list, tuple)):
+        return "[...]" if value else "[]"
+    if value is None:
+        return "null"
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+# ---------------------------------------------------------------------------
+# Dataclasses
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Membrane:
+    """The membrane patch.
+
+    Parameters
+    ----------
+    kappa : float
+        Bending modulus, pN nm, in the convention W = kappa (H - C)^2 (no
+        factor 1/2; twice the "standard" Helfrich modulus). The file may
+        give it as ``kappa`` (pN nm) or ``kappa_kBT`` (units of k_BT =
+        4.14 pN nm), exactly one of the two.
+    tension : float
+        Reservoir tension lambda0 at the patch edge, pN/nm.
+    area : float
+        Total membrane area of the patch, nm^2 (flat radius sqrt(area/pi)).
+    """
+
+    kappa: float
+    tension: float = 0.001
+    area: float = 4.0e7
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Profile discretisation.
+
+    Parameters
+    ----------
+    nodes : int
+        Number of profile nodes from the pole to the edge, 20 to 5000.
+    distribution : str
+        Node placement: ``"adaptive"`` (refined where the shape bends) or
+        ``"uniform"`` (uniform in the material area coordinate).
+    """
+
+    nodes: int = 200
+    distribution: str = "adaptive"
+
+
+@dataclass(frozen=True)
+class Force:
+    """Point force at the pole.
+
+    Parameters
+    ----------
+    value : float
+        Force, pN; positive pulls outward (toward +z). E = -F z_pole.
+    """
+
+    value: float
+
+
+@dataclass(frozen=True)
+class Pole:
+    """Pole-height control: prescribe z_pole and report the holding force.
+
+    Parameters
+    ----------
+    height : float
+        Prescribed pole height z_pole, nm; nonzero (positive is outward).
+    """
+
+    height: float
+
+
+@dataclass(frozen=True)
+class Pressure:
+    """Uniform pressure difference across the membrane.
+
+    Parameters
+    ----------
+    value : float
+        Pressure p, pN/nm^2; positive pushes outward. E = -p V.
+    """
+
+    value: float
+
+
+@dataclass(frozen=True)
+class Curvature:
+    """Spontaneous-curvature coat around the pole.
+
+    Parameters
+    ----------
+    value : float
+        Spontaneous curvature C on the coat, 1/nm, |C| <= 1; positive
+        favours outward buds.
+    area : float
+        Coat area a_coat, nm^2, carried by the material area coordinate;
+        0 < area < membrane.area.
+    edge_width : float
+        Width of the smooth step at the coat edge, in the area coordinate,
+        nm^2; 0 < edge_width < area (default area/20).
+    """
+
+    value: float
+    area: float
+    edge_width: float
+
+
+@dataclass(frozen=True)
+class Linkers:
+    """Membrane-cortex linkers: linear springs to the plane z = 0.
+
+    Parameters
+    ----------
+    stiffness : float
+        Spring constant k_lin of one linker, pN/nm.
+    density : float
+        Areal density rho of linker sites, 1/nm^2.
+    bond_length : float
+        Bell's-law bond length delta, nm (k_off = k_off0 exp(k_lin |z| delta / k_BT)).
+    k_on : float
+        Binding rate, 1/s.
+    zeta : float
+        k_off0 / k_on, dimensionless.
+    phi : float or None
+        Bound fraction. ``None``: solve to the linker steady state
+        phi = phi_eq(z) consistent with the shape. A number in [0, 1]: hold
+        phi fixed and uniform.
+    """
+
+    stiffness: float
+    density: float = 4.0e-4
+    bond_length: float = 0.5
+    k_on: float = 0.1
+    zeta: float = 0.01
+    phi: Optional[float] = None
+
+
+@dataclass(frozen=True)
+class Solver:
+    """L-BFGS settings.
+
+    Parameters
+    ----------
+    gtol : float
+        Convergence threshold on the scaled gradient, in (0, 1e-2].
+    maxiter : int
+        Maximum number of iterations, 1 to 10**7.
+    history : int
+        Number of L-BFGS correction pairs kept, 3 to 200.
+    """
+
+    gtol: float = 1e-6
+    maxiter: int = 20000
+    history: int = 20
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene.
+
+    Parameters
+    ----------
+    name : str
+        Scene name (top-level ``name``; default the file stem, or
+        ``"scene"`` for dicts).
+    membrane : Membrane
+        Always present.
+    mesh : Mesh
+        Discretisation (defaults when ``[mesh]`` is absent).
+    force, pole, pressure, curvature, linkers : optional
+        Each ``None`` when its table is absent: that term is not modelled.
+    solver : Solver
+        Solver settings (defaults when ``[solver]`` is absent).
+    source : str
+        Where the scene came from (file path or ``"<dict>"``). Not part of
+        equality, so a scene equals its own round trip through a dict.
+    """
+
+    name: str
+    membrane: Membrane
+    mesh: Mesh = field(default_factory=Mesh)
+    force: Optional[Force] = None
+    pole: Optional[Pole] = None
+    pressure: Optional[Pressure] = None
+    curvature: Optional[Curvature] = None
+    linkers: Optional[Linkers] = None
+    solver: Solver = field(default_factory=Solver)
+    source: str = field(default="<dict>", compare=False)
+
+
+# ---------------------------------------------------------------------------
+# Schema
+# ---------------------------------------------------------------------------
+
+REQUIRED = object()  #: sentinel: a key with no default
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A range check with its human-readable text."""
+
+    check: Callable[[Any], bool]
+    text: str
+
+
+def _fmt(x) -> str:
+    if isinstance(x, int) and not isinstance(x, bool):
+        if abs(x) >= 10**6 and str(x).rstrip("0") == "1":
+            return f"10**{len(str(x)) - 1}"
+        return str(x)
+    return f"{x:g}"
+
+
+def gt(a) -> Bound:
+    return Bound(lambda v: v > a, f"> {_fmt(a)}")
+
+
+def ge(a) -> Bound:
+    return Bound(lambda v: v >= a, f">= {_fmt(a)}")
+
+
+def interval(a, b, left="[", right="]") -> Bound:
+    lo = (lambda v: v >= a) if left == "[" else (lambda v: v > a)
+    hi = (lambda v: v <= b) if right == "]" else (lambda v: v < b)
+    return Bound(lambda v: lo(v) and hi(v), f"in {left}{_fmt(a)}, {_fmt(b)}{right}")
+
+
+def abs_le(a) -> Bound:
+    return Bound(lambda v: abs(v) <= a, f"with |value| <= {_fmt(a)}")
+
+
+def nonzero() -> Bound:
+    return Bound(lambda v: v != 0, "!= 0")
+
+
+def one_of(*choices) -> Bound:
+    return Bound(lambda v: v in choices, "one of " + ", ".join(_toml_repr(c) for c in choices))
+
+
+_KIND_TEXT = {
+    "float": "a number",
+    "optfloat": "a number",
+    "int": "an integer",
+    "str": "a string",
+}
+
+
+@dataclass(frozen=True)
+class KeySpec:
+    """One key of a scene table.
+
+    Parameters
+    ----------
+    name : str
+        Key as written in the file.
+    kind : {"float", "int", "str", "optfloat"}
+        ``float``: finite int or float, not bool (stored as float).
+        ``int``: an integer, not bool and not a float. ``str``: a string.
+        ``optfloat``: like ``float`` but optional with no default (``None``).
+    default : object
+        Default value, :data:`REQUIRED`, or a callable ``f(values) -> value``
+        of the table's values parsed so far (keys earlier in the list).
+    bound : Bound or None
+        Range check and its text.
+    unit : str
+        Unit text ("" for dimensionless).
+    doc : str
+        One-line description (used by docs and :func:`describe`).
+    field : str or None
+        Dataclass field it fills (default: ``name``).
+    scale : float
+        Factor applied when filling ``field`` (``kappa_kBT`` -> kBT).
+    alias : bool
+        True for an alternative spelling (``kappa_kBT``) that
+        :func:`scene_to_dict` never writes.
+    """
+
+    name: str
+    kind: str
+    default: Any = REQUIRED
+    bound: Optional[Bound] = None
+    unit: str = ""
+    doc: str = ""
+    field: Optional[str] = None
+    scale: float = 1.0
+    alias: bool = False
+
+    @property
+    def target(self) -> str:
+        return self.field or self.name
+
+    @property
+    def allowed(self) -> str:
+        if self.kind == "str" and self.bound is not None:
+            return self.bound.text
+        if self.bound is None:
+            text = "a finite number" if self.kind in ("float", "optfloat") else _KIND_TEXT[self.kind]
+        else:
+            text = _KIND_TEXT[self.kind] + " " + self.bound.text
+        if self.kind in ("float", "optfloat"):
+            text += f" ({self.unit})" if self.unit else " (dimensionless)"
+        return text
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A check across several keys (of one table, or of the whole scene).
+
+    Parameters
+    ----------
+    key : str
+        Dotted key reported when the rule fails.
+    ok : callable
+        ``ok(values) -> bool``. For table rules ``values`` is the dict of the
+        table's dataclass fields; for scene rules it is a dict table name ->
+        field dict (or ``None`` for an absent table).
+    allowed : str
+        What is allowed.
+    problem : callable or None
+        ``problem(values) -> str``, a description of the failure.
+    value : callable or None
+        ``value(values) -> object``, the offending value to print.
+    """
+
+    key: str
+    ok: Callable[[Any], bool]
+    allowed: str
+    problem: Optional[Callable[[Any], str]] = None
+    value: Optional[Callable[[Any], Any]] = None
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """One TOML table of the scene file.
+
+    Parameters
+    ----------
+    name : str
+        Table name, also the :class:`Scene` field it fills.
+    cls : type
+        The frozen dataclass built from it.
+    keys : sequence of KeySpec
+        Its keys, in checking order.
+    required : bool
+        Whether the table must be present.
+    fill_defaults : bool
+        When absent and not required: ``True`` builds the dataclass from
+        defaults (mesh, solver); ``False`` leaves the field ``None`` (the
+        term is not modelled).
+    exactly_one : sequence of tuple of str
+        Groups of keys of which exactly one must be given.
+    rules : sequence of Rule
+        Cross-key checks, run after every key passed.
+    doc : str
+        One-line description.
+    """
+
+    name: str
+    cls: type
+    keys: Sequence[KeySpec]
+    required: bool = False
+    fill_defaults: bool = False
+    exactly_one: Sequence[tuple] = ()
+    rules: Sequence[Rule] = ()
+    doc: str = ""
+
+    def key(self, name: str) -> KeySpec:
+        for spec in self.keys:
+            if spec.name == name:
+                return spec
+        raise KeyError(name)
+
+
+def _spec_list(*specs):
+    return tuple(specs)
+
+
+TABLES: dict = {
+    "membrane": TableSpec(
+        "membrane",
+        Membrane,
+        _spec_list(
+            KeySpec("kappa", "float", REQUIRED, gt(0), "pN nm", "bending modulus (W = kappa (H - C)^2)"),
+            KeySpec(
+                "kappa_kBT", "float", REQUIRED, gt(0), "kBT",
+                "bending modulus in units of kBT = 4.14 pN nm (converted to kappa)",
+                field="kappa", scale=KBT, alias=True,
+            ),
+            KeySpec("tension", "float", 0.001, gt(0), "pN/nm", "reservoir tension lambda0 at the edge"),
+            KeySpec("area", "float", 4.0e7, gt(0), "nm^2", "total patch area (flat radius sqrt(area/pi))"),
+        ),
+        required=True,
+        exactly_one=(("kappa", "kappa_kBT"),),
+        doc="the membrane patch",
+    ),
+    "mesh": TableSpec(
+        "mesh",
+        Mesh,
+        _spec_list(
+            KeySpec("nodes", "int", 200, interval(20, 5000), "", "profile nodes from pole to edge"),
+            KeySpec(
+                "distribution", "str", "adaptive", one_of("adaptive", "uniform"), "",
+                "node placement",
+            ),
+        ),
+        fill_defaults=True,
+        doc="profile discretisation",
+    ),
+    "force": TableSpec(
+        "force",
+        Force,
+        _spec_list(KeySpec("value", "float", REQUIRED, None, "pN", "point force at the pole, outward positive")),
+        doc="point force at the pole",
+    ),
+    "pole": TableSpec(
+        "pole",
+        Pole,
+        _spec_list(KeySpec("height", "float", REQUIRED, nonzero(), "nm", "prescribed pole height")),
+        doc="pole-height control (reports the holding force)",
+    ),
+    "pressure": TableSpec(
+        "pressure",
+        Pressure,
+        _spec_list(KeySpec("value", "float", REQUIRED, None, "pN/nm^2", "pressure, outward positive")),
+        doc="uniform pressure",
+    ),
+    "curvature": TableSpec(
+        "curvature",
+        Curvature,
+        _spec_list(
+            KeySpec("value", "float", REQUIRED, abs_le(1.0), "1/nm", "spontaneous curvature C on the coat"),
+            KeySpec("area", "float", REQUIRED, gt(0), "nm^2", "coat area (material coordinate)"),
+            KeySpec(
+                "edge_width", "float", lambda v: v["area"] / 20.0, gt(0), "nm^2",
+                "width of the smooth coat edge in the area coordinate (default area/20)",
+            ),
+        ),
+        rules=(
+            Rule(
+                "curvature.edge_width",
+                lambda v: v["edge_width"] < v["area"],
+                "a number > 0 and < curvature.area (nm^2)",
+                problem=lambda v: f"wider than the coat (curvature.area = {_toml_repr(v['area'])} nm^2)",
+                value=lambda v: v["edge_width"],
+            ),
+        ),
+        doc="spontaneous-curvature coat",
+    ),
+    "linkers": TableSpec(
+        "linkers",
+        Linkers,
+        _spec_list(
+            KeySpec("stiffness", "float", REQUIRED, gt(0), "pN/nm", "spring constant k_lin per linker"),
+            KeySpec("density", "float", 4.0e-4, gt(0), "1/nm^2", "linker density rho"),
+            KeySpec("bond_length", "float", 0.5, ge(0), "nm", "Bell bond length delta"),
+            KeySpec("k_on", "float", 0.1, gt(0), "1/s", "binding rate"),
+            KeySpec("zeta", "float", 0.01, gt(0), "", "k_off0 / k_on"),
+            KeySpec(
+                "phi", "optfloat", None, interval(0, 1), "",
+                "fixed uniform bound fraction; absent = steady state phi_eq(z)",
+            ),
+        ),
+        doc="membrane-cortex linkers",
+    ),
+    "solver": TableSpec(
+        "solver",
+        Solver,
+        _spec_list(
+            KeySpec("gtol", "float", 1e-6, interval(0, 1e-2, left="("), "", "scaled-gradient tolerance"),
+            KeySpec("maxiter", "int", 20000, interval(1, 10**7), "", "maximum iterations"),
+            KeySpec("history", "int", 20, interval(3, 200), "", "L-BFGS memory"),
+        ),
+        fill_defaults=True,
+        doc="L-BFGS settings",
+    ),
+}
+"""Table name -> :class:`TableSpec`, in checking and writing order."""
+
+
+SCENE_RULES: tuple = (
+    Rule(
+        "pole",
+        lambda s: not (s["force"] is not None and s["pole"] is not None),
+        "at most one of [force] and [pole] (pole-height control reports the force itself)",
+        problem=lambda s: "[force] and [pole] both given",
+    ),
+    Rule(
+        "curvature.area",
+        lambda s: s["curvature"] is None or s["curvature"]["area"] < s["membrane"]["area"],
+        "a number > 0 and < membrane.area (nm^2)",
+        problem=lambda s: (
+            "coat larger than the patch "
+            f"(membrane.area = {_toml_repr(s['membrane']['area'])} nm^2)"
+        ),
+        value=lambda s: s["curvature"]["area"],
+    ),
+)
+"""Checks across tables, run after every table passed."""
+
+_TOP_KEYS = ("name",)
+_NAME_ALLOWED = "a non-empty string"
+
+
+# ---------------------------------------------------------------------------
+# Parsing
+# ---------------------------------------------------------------------------
+
+
+def _coerce(spec: KeySpec, raw, source: str, dotted: str):
+    """Type-check and range-check one value; return it converted."""
+    kind = spec.kind
+    if kind == "optfloat" and raw is None:
+        return None
+    if kind in ("float", "optfloat"):
+        if isinstance(raw, bool) or not isinstance(raw, numbers.Real):
+            raise SceneError(source, dotted, spec.allowed, f"{_type_name(raw)} is not a number", raw)
+        try:
+            val = float(raw)
+        except (OverflowError, ValueError):
+            raise SceneError(source, dotted, spec.allowed, "not a finite number", raw) from None
+        if not math.isfinite(val):
+            raise SceneError(source, dotted, spec.allowed, "not a finite number", raw)
+    elif kind == "int":
+        if isinstance(raw, bool) or not isinstance(raw, numbers.Integral):
+            raise SceneError(source, dotted, spec.allowed, f"{_type_name(raw)} is not an integer", raw)
+        val = int(raw)
+    elif kind == "str":
+        if not isinstance(raw, str):
+            raise SceneError(source, dotted, spec.allowed, f"{_type_name(raw)} is not a string", raw)
+        val = raw
+    else:  # pragma: no cover - schema error
+        raise TypeError(f"unknown key kind {kind!r}")
+    if spec.bound is not None and not spec.bound.check(val):
+        raise SceneError(source, dotted, spec.allowed, value=raw)
+    return val
+
+
+def _parse_table(tspec: TableSpec, raw: Mapping, source: str) -> dict:
+    """Validate one table; return the dict of dataclass field values."""
+    known = {k.name for k in tspec.keys}
+    for key in raw:
+        if key not in known:
+            raise SceneError(
+                source,
+                f"{tspec.name}.{key}",
+                f"keys of [{tspec.name}]: " + ", ".join(k.name for k in tspec.keys),
+                "unknown key",
+            )
+    present = {k for k, v in raw.items() if v is not None}
+    grouped = set()
+    for group in tspec.exactly_one:
+        grouped.update(group)
+        given = [k for k in group if k in present]
+        if len(given) != 1:
+            allowed = "exactly one of " + " or ".join(
+                f"{tspec.name}.{k} ({tspec.key(k).unit})" for k in group
+            )
+            if given:
+                problem = " and ".join(f"{tspec.name}.{k}" for k in given) + " given together"
+            else:
+                problem = "missing (required)"
+            raise SceneError(source, f"{tspec.name}.{group[0]}", allowed, problem)
+
+    values: dict = {}
+    for spec in tspec.keys:
+        dotted = f"{tspec.name}.{spec.name}"
+        if spec.name in present:
+            val = _coerce(spec, raw[spec.name], source, dotted)
+            if val is not None and spec.scale != 1.0:
+                val = val * spec.scale
+            values[spec.target] = val
+        elif spec.name in grouped:
+            continue  # another member of its group supplied the field
+        elif spec.default is REQUIRED:
+            raise SceneError(source, dotted, spec.allowed, "missing (required)")
+        elif callable(spec.default):
+            values[spec.target] = spec.default(values)
+        else:
+            values[spec.target] = spec.default
+    for rule in tspec.rules:
+        _apply_rule(rule, values, source)
+    return values
+
+
+def _apply_rule(rule: Rule, values, source: str):
+    if rule.ok(values):
+        return
+    problem = rule.problem(values) if rule.problem else None
+    if rule.value is not None:
+        raise SceneError(source, rule.key, rule.allowed, problem, rule.value(values))
+    raise SceneError(source, rule.key, rule.allowed, problem)
+
+
+def scene_from_dict(d: Mapping, source: str = "<dict>", default_name: str = "scene") -> Scene:
+    """Build a validated :class:`Scene` from a dict in the file's layout.
+
+    Parameters
+    ----------
+    d : Mapping
+        ``{"name": ..., "membrane": {...}, "mesh": {...}, ...}``, as
+        :func:`tomllib.load` returns it. A ``None`` value is treated as
+        absent (a ``None`` table is a term not modelled, a ``None`` key takes
+        its default), so dicts that went through JSON load too.
+    source : str
+        Named in error messages (file path or ``"<dict>"``).
+    default_name : str
+        Scene name when ``d`` has no ``name``.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        On the first problem found, in a fixed order: unknown top-level
+        entries, ``name``, then each table in :data:`TABLES` order (unknown
+        keys, exactly-one groups, keys in schema order, table rules), then
+        :data:`SCENE_RULES`.
+    """
+    source = str(source)
+    if not isinstance(d, Mapping):
+        raise SceneError(source, None, "a table of scene tables", f"{_type_name(d)} given")
+    allowed_top = "top-level keys: " + ", ".join(_TOP_KEYS) + "; tables: " + ", ".join(
+        f"[{t}]" for t in TABLES
+    )
+    for key in d:
+        if key not in TABLES and key not in _TOP_KEYS:
+            kind = "unknown table" if isinstance(d[key], Mapping) else "unknown key"
+            raise SceneError(source, str(key), allowed_top, kind)
+
+    name = d.get("name")
+    if name is None:
+        name = default_name
+    elif not isinstance(name, str) or not name.strip():
+        raise SceneError(source, "name", _NAME_ALLOWED, value=name)
+
+    parsed: dict = {}
+    for tname, tspec in TABLES.items():
+        raw = d.get(tname)
+        if raw is None:
+            if tspec.required:
+                raise SceneError(
+                    source, tname, f"a [{tname}] table ({tspec.doc})", "missing table"
+                )
+            parsed[tname] = _parse_table(tspec, {}, source) if tspec.fill_defaults else None
+            continue
+        if not isinstance(raw, Mapping):
+            raise SceneError(
+                source, tname, f"a table [{tname}]", f"{_type_name(raw)} is not a table", raw
+            )
+        parsed[tname] = _parse_table(tspec, raw, source)
+
+    for rule in SCENE_RULES:
+        _apply_rule(rule, parsed, source)
+
+    objects = {
+        tname: (None if vals is None else TABLES[tname].cls(**vals)) for tname, vals in parsed.items()
+    }
+    return Scene(name=name, source=source, **objects)
+
+
+def load_scene(path) -> Scene:
+    """Read and validate a scene TOML file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scene file. Its stem is the scene name unless the file sets
+        ``name``.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        If the file cannot be read, is not valid TOML, or fails validation.
+    """
+    source = os.fspath(path)
+    try:
+        with open(source, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise SceneError(source, None, "an existing scene file (TOML)", "file not found") from None
+    except IsADirectoryError:
+        raise SceneError(source, None, "a scene file (TOML)", "is a directory") from None
+    except OSError as exc:
+        raise SceneError(source, None, "a readable scene file (TOML)", f"cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise SceneError(source, None, "a valid TOML document (UTF-8)", "not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(source, None, "a valid TOML document", f"TOML syntax error: {exc}") from None
+    return scene_from_dict(data, source=source, default_name=Path(source).stem or "scene")
+
+
+# ---------------------------------------------------------------------------
+# Writing and changing
+# ---------------------------------------------------------------------------
+
+
+def scene_to_dict(scene: Scene) -> dict:
+    """The scene in the file's layout, defaults filled in.
+
+    Only the canonical spelling of each key is written (``kappa`` in pN nm,
+    never ``kappa_kBT``); absent tables and ``None`` values (such as
+    ``linkers.phi`` at steady state) are omitted; ``source`` is not written.
+    The result is JSON- and TOML-serialisable and
+    ``scene_from_dict(scene_to_dict(s)) == s``.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    dict
+    """
+    out: dict = {"name": scene.name}
+    for tname, tspec in TABLES.items():
+        obj = getattr(scene, tname)
+        if obj is None:
+            continue
+        table = {}
+        for spec in tspec.keys:
+            if spec.alias:
+                continue
+            val = getattr(obj, spec.target)
+            if val is None:
+                continue
+            table[spec.name] = val
+        out[tname] = table
+    return out
+
+
+def validate_scene(scene: Scene) -> Scene:
+    """Re-validate a scene built by hand; return the validated copy.
+
+    Raises
+    ------
+    SceneError
+    """
+    new = scene_from_dict(scene_to_dict(scene), source=scene.source)
+    return dataclasses.replace(new, source=scene.source)
+
+
+def with_changes(scene: Scene, changes: Optional[Mapping[str, Any]] = None, **kwargs) -> Scene:
+    """A new, validated scene with some entries changed.
+
+    Parameters
+    ----------
+    scene : Scene
+    changes : Mapping, optional
+        Dotted keys to values, e.g. ``{"mesh.nodes": 400, "force.value": 5.0}``.
+        ``"table.key": value`` sets a key (creating the table if absent);
+        ``"table.key": None`` removes it (back to its default);
+        ``"table": {...}`` replaces a whole table; ``"table": None`` removes
+        it (the term is no longer modelled); ``"name": "..."`` renames.
+        Setting one key of an exactly-one group (``membrane.kappa_kBT``)
+        drops the others (``membrane.kappa``).
+    **kwargs
+        The same, with ``__`` for the dot: ``with_changes(s, mesh__nodes=400)``.
+
+    Returns
+    -------
+    Scene
+        Validated like a file; ``source`` is kept from ``scene``.
+
+    Raises
+    ------
+    SceneError
+        If the changed scene is invalid (the source reads
+        ``"<source> (with changes)"``).
+    """
+    allc = dict(changes or {})
+    allc.update({k.replace("__", "."): v for k, v in kwargs.items()})
+    d = scene_to_dict(scene)
+    source = f"{scene.source} (with changes)"
+    # A key still at its derived default (curvature.edge_width = area/20)
+    # follows the keys it derives from, unless it is changed itself.
+    for tname, tspec in TABLES.items():
+        obj = getattr(scene, tname)
+        if obj is None or not any(str(k).split(".")[0] == tname for k in allc):
+            continue
+        old = dataclasses.asdict(obj)
+        for spec in tspec.keys:
+            if callable(spec.default) and f"{tname}.{spec.name}" not in allc:
+                try:
+                    if old[spec.target] == spec.default(old):
+                        d[tname].pop(spec.name, None)
+                except Exception:  # pragma: no cover - defensive
+                    pass
+    for dotted, value in allc.items():
+        parts = str(dotted).split(".")
+        if len(parts) == 1:
+            if value is None:
+                d.pop(parts[0], None)
+            else:
+                d[parts[0]] = dict(value) if isinstance(value, Mapping) else value
+        elif len(parts) == 2:
+            tname, key = parts
+            table = d.get(tname)
+            if table is None:
+                table = {}
+            elif not isinstance(table, dict):
+                raise SceneError(source, tname, f"a table [{tname}]", "not a table", table)
+            else:
+                table = dict(table)
+            tspec = TABLES.get(tname)
+            if tspec is not None:
+                for group in tspec.exactly_one:
+                    if key in group:
+                        for other in group:
+                            if other != key:
+                                table.pop(other, None)
+            if value is None:
+                table.pop(key, None)
+            else:
+                table[key] = value
+            d[tname] = table
+        else:
+            raise SceneError(source, str(dotted), "a key \"table.key\" or a table/top-level name", "too many dots")
+    new = scene_from_dict(d, source=source)
+    return dataclasses.replace(new, source=scene.source)
+
+
+# ---------------------------------------------------------------------------
+# Summary
+# ---------------------------------------------------------------------------
+
+
+def _g(x, digits=4) -> str:
+    return f"{x:.{digits}g}"
+
+
+def describe(scene: Scene) -> str:
+    """A human-readable, multi-line summary of what the scene models.
+
+    Lists every modelled energy term with its parameters (defaults filled,
+    with units), derived scales (kappa in kBT, flat patch radius, tether
+    radius and force, bending-tension length, linker confinement), and the
+    mesh and solver settings. Terms that are not modelled are not listed.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    str
+    """
+    m = scene.membrane
+    kappa, lam = m.kappa, m.tension
+    lines = [f'scene "{scene.name}" ({scene.source})', "energy terms modelled:"]
+
+    def term(label, text):
+        lines.append(f"  {label:<22}{text}")
+
+    term(
+        "bending",
+        f"kappa = {_g(kappa)} pN nm ({_g(kappa / KBT)} kBT), W = kappa (H - C)^2; "
+        "Gaussian term constant (Gauss-Bonnet), omitted",
+    )
+    term(
+        "tension reservoir",
+        f"lambda0 = {_g(lam)} pN/nm at the edge, E = lambda0 (A - pi r_edge^2); "
+        f"patch area {_g(m.area)} nm^2",
+    )
+    f0 = 2 * math.pi * math.sqrt(kappa * lam)
+    if scene.pressure is not None:
+        term("pressure", f"p = {_g(scene.pressure.value)} pN/nm^2 (outward positive), E = -p V")
+    if scene.force is not None:
+        F = scene.force.value
+        term(
+            "point force",
+            f"F = {_g(F)} pN at the pole (outward positive), E = -F z_pole; F/f0 = {_g(F / f0, 3)}",
+        )
+    if scene.pole is not None:
+        term(
+            "pole-height control",
+            f"z_pole = {_g(scene.pole.height)} nm prescribed; the holding force is reported",
+        )
+    if scene.curvature is not None:
+        c = scene.curvature
+        inv = f"1/|C| = {_g(1 / abs(c.value))} nm; " if c.value != 0 else ""
+        term(
+            "spontaneous curvature",
+            f"C = {_g(c.value)} 1/nm on a coat of area {_g(c.area)} nm^2, "
+            f"edge width {_g(c.edge_width)} nm^2",
+        )
+        term(
+            "",
+            f"{inv}coat flat radius {_g(math.sqrt(c.area / math.pi))} nm, "
+            f"closed-bud radius sqrt(a/4pi) = {_g(math.sqrt(c.area / (4 * math.pi)))} nm",
+        )
+    if scene.linkers is not None:
+        lk = scene.linkers
+        if lk.phi is None:
+            mode = "steady state phi = phi_eq(z)"
+            phi0 = 1.0 / (1.0 + lk.zeta)
+            phitext = f"phi_eq(0) = 1/(1+zeta) = {_g(phi0)}"
+        else:
+            mode = f"fixed uniform phi = {_g(lk.phi)}"
+            phi0 = lk.phi
+            phitext = f"phi = {_g(phi0)}"
+        term(
+            "linkers",
+            f"{mode}; k_lin = {_g(lk.stiffness)} pN/nm, rho = {_g(lk.density)} 1/nm^2, "
+            f"delta = {_g(lk.bond_length)} nm, k_on = {_g(lk.k_on)} 1/s, zeta = {_g(lk.zeta)}",
+        )
+        k = lk.density * lk.stiffness * phi0
+        extra = f"confinement rho k_lin phi = {_g(k)} pN/nm^3 ({phitext})"
+        if k > 0:
+            extra += f", length (kappa/(2k))^(1/4) = {_g((kappa / (2 * k)) ** 0.25)} nm"
+        term("", extra)
+        if lk.bond_length > 0:
+            term(
+                "",
+                f"Bell force scale kBT/delta = {_g(KBT / lk.bond_length)} pN per linker "
+                f"(height kBT/(k_lin delta) = {_g(KBT / (lk.stiffness * lk.bond_length))} nm)",
+            )
+        else:
+            term("", "bond_length = 0: k_off does not depend on the force")
+
+    lines.append("derived scales:")
+    derived = [
+        ("patch flat radius sqrt(area/pi)", math.sqrt(m.area / math.pi), "nm"),
+        ("tether radius sqrt(kappa/(4 lambda0))", math.sqrt(kappa / (4 * lam)), "nm"),
+        ("tether force 2 pi sqrt(kappa lambda0)", f0, "pN"),
+        ("bending-tension length sqrt(kappa/(2 lambda0))", math.sqrt(kappa / (2 * lam)), "nm"),
+    ]
+    width = max(len(label) for label, _, _ in derived)
+    for label, val, unit in derived:
+        lines.append(f"  {label:<{width}}  {_g(val)} {unit}")
+    lines.append(f"mesh: {scene.mesh.nodes} nodes, {scene.mesh.distribution} distribution")
+    s = scene.solver
+    lines.append(f"solver: L-BFGS, gtol = {_g(s.gtol)}, maxiter = {s.maxiter}, history = {s.history}")
+    return "\n".join(lines)

@@ -1,0 +1,17 @@
+"""Pressure across the membrane: E_p = -p V.
+
+``p`` (pN/nm^2) is positive when it pushes outward (+z); V is the volume
+between the membrane and the cortex plane z = 0.
+"""
+
+__all__ = ["energy", "term"]
+
+
+def energy(profile, pressure):
+    """Pressure energy, pN nm."""
+    return -pressure * profile.volume
+
+
+def term(pressure):
+    """Bind the parameters: a function of the profile alone."""
+    return lambda profile: energy(profile, pressure)
