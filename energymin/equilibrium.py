@@ -16,7 +16,8 @@
 3. *Linkers without kinetics* are solved to their steady state: the shape
    is minimised at a given phi(a), phi is set to phi_eq(z) of that shape on
    the material coordinate, and so on until phi stops changing (a damped
-   fixed-point iteration; the count is reported).
+   fixed-point iteration with Anderson acceleration; the count is
+   reported).
 
 "Converged" means every one of these loops met its tolerance: the scaled
 gradient below ``solver.gtol``, the pole within ``1e-7 |h|`` of its
@@ -30,6 +31,7 @@ import numpy
 
 from . import analytic, grid, guess, model
 from .fields import MaterialField
+from .fixedpoint import Anderson
 from .minimize import minimize
 from .problem import Problem
 from .units import KBT
@@ -37,11 +39,14 @@ from .units import KBT
 __all__ = ["Equilibrium", "solve", "solve_on_grid", "stage_nodes", "PHI_TOL", "POLE_TOL"]
 
 #: Fixed-point tolerance on phi (max change at the nodes between iterations).
-PHI_TOL = 1e-7
+PHI_TOL = 1e-5
+#: The same on the coarse stages, which only prepare a starting point.
+COARSE_PHI_TOL = 1e-4
 #: Relative tolerance on the pole height under pole-height control.
 POLE_TOL = 1e-7
 #: Iterations allowed for the linker fixed point and the pole multiplier.
 MAX_OUTER = 200
+DEBUG = False
 
 
 @dataclass(frozen=True)
@@ -181,12 +186,13 @@ class _Tally:
     linker_iterations: int = 0
 
 
-def _solve_mechanics(scene, dt, x, phi, multiplier, tally):
+def _solve_mechanics(scene, dt, x, phi, multiplier, tally, gtol=None):
     """Minimise at a fixed phi; with pole-height control, iterate the multiplier."""
     s = scene.solver
+    gtol = s.gtol if gtol is None else gtol
     if scene.pole is None:
         prob = _make_problem(scene, dt, phi, 0.0, 0.0)
-        m = minimize(prob, x, s.gtol, s.maxiter, s.history)
+        m = minimize(prob, x, gtol, s.maxiter, s.history)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
         return prob, m, 0.0, True
@@ -195,7 +201,7 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally):
     held = False
     for k in range(MAX_OUTER):
         prob = _make_problem(scene, dt, phi, multiplier, mu)
-        m = minimize(prob, x, s.gtol, s.maxiter, s.history)
+        m = minimize(prob, x, gtol, s.maxiter, s.history)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
         x = m.x
@@ -215,7 +221,7 @@ def _phi_steady(scene, profile):
     return analytic.phi_eq(profile.z, lk.stiffness, lk.bond_length, lk.zeta, KBT)
 
 
-def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None):
+def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None, phi_tol=PHI_TOL, phi_start=None):
     """Equilibrium on one node distribution, warm-started from ``x``.
 
     With linkers and no ``phi`` given (and no fixed phi in the scene), the
@@ -230,8 +236,13 @@ def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None):
         Starting segment angles.
     phi : field or None
         A given bound fraction (held fixed), e.g. from the kinetics.
+    phi_start : field or None
+        Where the linker fixed point starts (e.g. the previous stage's
+        steady state); default: phi_eq at z = 0.
     multiplier : float
         Starting holding force for pole-height control, pN.
+    phi_tol : float
+        Tolerance of the linker fixed point.
 
     Returns
     -------
@@ -242,14 +253,13 @@ def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None):
     tally = tally if tally is not None else _Tally()
     steady = scene.linkers is not None and phi is None and scene.linkers.phi is None
     if scene.linkers is not None and phi is None:
-        phi = model.initial_phi(scene)
+        phi = phi_start if phi_start is not None else model.initial_phi(scene)
     if not steady:
         prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally)
         return prob, m, multiplier, phi, held
-    relax = 1.0
-    last_change = numpy.inf
     ok = False
     tally.linker_iterations = 0
+    mixer = Anderson(memory=5)
     for k in range(MAX_OUTER):
         prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally)
         x = m.x
@@ -258,13 +268,11 @@ def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None):
         target = _phi_steady(scene, p)
         change = float(numpy.max(numpy.abs(target - old)))
         tally.linker_iterations = k + 1
-        if change <= PHI_TOL:
+        if DEBUG: print('fp', k, dt.size, change, m.iterations)
+        if change <= phi_tol:
             ok = held and m.converged
             break
-        if change > last_change:
-            relax = max(0.1, 0.5 * relax)  # oscillation: damp the update
-        last_change = change
-        phi = MaterialField(p.a_node, old + relax * (target - old))
+        phi = MaterialField(p.a_node, mixer.update(old, target))
     return prob, m, multiplier, phi, ok
 
 
@@ -306,7 +314,8 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
     tally = _Tally()
     stages = []
     prob = None
-    for count in counts:
+    phi_field = None  # the linker steady state carries over between stages
+    for i, count in enumerate(counts):
         if prob is not None or dt.size != count:
             if adaptive and prob is not None:
                 p = prob.profile(x)
@@ -316,7 +325,10 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
             x = grid.resample_angles(dt, x, dt_new)
             dt = dt_new
         before = tally.iterations
-        prob, m, multiplier, phi_field, ok = solve_on_grid(scene, dt, x, phi, multiplier, tally)
+        final = i == len(counts) - 1
+        prob, m, multiplier, phi_field, ok = solve_on_grid(
+            scene, dt, x, phi, multiplier, tally, PHI_TOL if final else COARSE_PHI_TOL, phi_field
+        )
         x = m.x
         stages.append(
             {
@@ -328,7 +340,6 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
         )
         if progress is not None:
             progress(f"stage {len(stages)}/{len(counts)}: {count + 1} nodes, {stages[-1]['iterations']} iterations")
-        phi = phi if phi is not None else None  # a given phi stays given
     return _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start)
 
 

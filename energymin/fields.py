@@ -22,6 +22,7 @@ from autograd.tracer import getval
 __all__ = ["CoatStep", "MaterialField", "UniformField"]
 
 _LOG2 = float(numpy.log(2.0))
+_UMAX = 30.0
 
 
 def _logcosh(u):
@@ -47,8 +48,13 @@ class CoatStep:
         self.area = float(area)
         self.width = float(width)
 
+    def _u(self, a):
+        # tanh is 1 to double precision beyond |u| = 20; clipping there keeps
+        # its derivative 1/cosh^2 from overflowing.
+        return np.clip((a - self.area) / self.width, -_UMAX, _UMAX)
+
     def _sigma(self, a):
-        return 0.5 * (1.0 - np.tanh((a - self.area) / self.width))
+        return 0.5 * (1.0 - np.tanh(self._u(a)))
 
     def at(self, a):
         """C at area coordinates ``a`` ((m,) nm^2) -> (m,) 1/nm."""
@@ -57,11 +63,12 @@ class CoatStep:
     def _primitives(self, a):
         u = (a - self.area) / self.width
         lc = self.width * _logcosh(u)
+        t = np.tanh(self._u(a))
         # F1 = int sigma da, F2 = int sigma^2 da, measured from the coat
         # edge so that the values stay O(width) and differences are exact.
         d = a - self.area
         f1 = 0.5 * (d - lc)
-        f2 = 0.25 * (2.0 * d - 2.0 * lc - self.width * np.tanh(u))
+        f2 = 0.25 * (2.0 * d - 2.0 * lc - self.width * t)
         return f1, f2
 
     def integrals(self, bounds):
@@ -97,6 +104,12 @@ class UniformField:
 class MaterialField:
     """A field tabulated on the area coordinate.
 
+    Interpolated by monotone piecewise-cubic Hermite polynomials (the PCHIP
+    slopes of Fritsch and Carlson): continuously differentiable in ``a``,
+    which L-BFGS needs (a piecewise-linear field puts a kink in the energy
+    wherever a node crosses a table point), and free of overshoot, so a
+    bound fraction stays in [0, 1].  Constant beyond the ends.
+
     Parameters
     ----------
     a : (m,) float
@@ -112,13 +125,47 @@ class MaterialField:
             raise ValueError("MaterialField needs two 1-d arrays of equal length >= 2")
         if numpy.any(numpy.diff(self.a) <= 0):
             raise ValueError("MaterialField area coordinates must increase")
+        self.slopes = _pchip_slopes(self.a, self.values)
 
     def at(self, a):
-        """Linear interpolation at ``a`` ((k,) nm^2), differentiable in ``a``."""
+        """Values at ``a`` ((k,) nm^2), differentiable in ``a``."""
         grid = self.a
         k = numpy.clip(numpy.searchsorted(grid, getval(a)) - 1, 0, grid.size - 2)
         a0 = grid[k]
-        a1 = grid[k + 1]
-        w = np.clip((a - a0) / (a1 - a0), 0.0, 1.0)
-        v0 = self.values[k]
-        return v0 + w * (self.values[k + 1] - v0)
+        h = grid[k + 1] - a0
+        # No clip on t: a node sits exactly on a table point whenever the
+        # table was made from the current nodes, and a clipped t there would
+        # lose its derivative to rounding.  Beyond the ends: constant.
+        t = (a - a0) / h
+        t2 = t * t
+        t3 = t2 * t
+        v0, v1 = self.values[k], self.values[k + 1]
+        m0, m1 = self.slopes[k] * h, self.slopes[k + 1] * h
+        inside = (
+            (2 * t3 - 3 * t2 + 1) * v0
+            + (t3 - 2 * t2 + t) * m0
+            + (-2 * t3 + 3 * t2) * v1
+            + (t3 - t2) * m1
+        )
+        below = self.values[0] + 0.0 * a
+        above = self.values[-1] + 0.0 * a
+        return np.where(a < grid[0], below, np.where(a > grid[-1], above, inside))
+
+
+def _pchip_slopes(x, y):
+    """Fritsch-Carlson monotone slopes at the nodes, (m,)."""
+    h = numpy.diff(x)
+    delta = numpy.diff(y) / h
+    m = numpy.zeros_like(y)
+    if y.size > 2:
+        w1 = 2 * h[1:] + h[:-1]
+        w2 = h[1:] + 2 * h[:-1]
+        same = delta[:-1] * delta[1:] > 0
+        with numpy.errstate(divide="ignore", invalid="ignore"):
+            harmonic = (w1 + w2) / (w1 / delta[:-1] + w2 / delta[1:])
+        m[1:-1] = numpy.where(same, harmonic, 0.0)
+    # One-sided ends, limited so as not to overshoot.
+    for end, d, d_next in ((0, delta[0], delta[1] if delta.size > 1 else delta[0]),
+                           (-1, delta[-1], delta[-2] if delta.size > 1 else delta[-1])):
+        m[end] = 0.0 if d == 0 else d if d * d_next > 0 else 0.0
+    return m
