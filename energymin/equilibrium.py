@@ -46,7 +46,6 @@ COARSE_PHI_TOL = 1e-4
 POLE_TOL = 1e-7
 #: Iterations allowed for the linker fixed point and the pole multiplier.
 MAX_OUTER = 200
-DEBUG = False
 
 
 @dataclass(frozen=True)
@@ -268,7 +267,6 @@ def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None, phi_tol=PH
         target = _phi_steady(scene, p)
         change = float(numpy.max(numpy.abs(target - old)))
         tally.linker_iterations = k + 1
-        if DEBUG: print('fp', k, dt.size, change, m.iterations)
         if change <= phi_tol:
             ok = held and m.converged
             break

@@ -19,11 +19,15 @@ SCENE = Path(__file__).with_name("tether.toml")
 
 
 def tube_radius(eq):
-    """Mean radius of the tube between 30% and 70% of the pole height, nm."""
+    """Median radius of the straight part of the tube, nm.
+
+    The straight part is where the tangent is within 0.01 rad of vertical;
+    it excludes the bulge below the cap and the neck above the base, both
+    of which decay over a few tube radii.
+    """
     p = eq.profile
-    h = eq.pole_height
-    mask = (p.z > 0.3 * h) & (p.z < 0.7 * h)
-    return float(numpy.mean(p.r[mask]))
+    straight = numpy.abs(p.psi_node + 0.5 * numpy.pi) < 0.01
+    return float(numpy.median(p.r[straight]))
 
 
 def run(nodes=None, outdir=None):
