@@ -1,8 +1,9 @@
 """The ``energymin`` command line.
 
-    energymin run SCENE.toml [-o OUTDIR] [--nodes N] [--quiet]
+    energymin run SCENE.toml [-o OUTDIR] [--nodes N] [--quiet] [--resume]
     energymin check SCENE.toml
     energymin plot OUTDIR
+    energymin bench [--problems P,..] [--nodes N,..] [--repeats R] [--plot PNG] [--markdown MD]
 
 Exit codes: 0 done; 1 ran but did not converge; 2 bad input (the message
 names the file, the key and what is allowed, and nothing is written).
@@ -41,6 +42,10 @@ def _cmd_run(args):
     outdir = Path(args.output) if args.output else Path(Path(args.scene).stem + "_out")
     say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr))
     say(f"energymin {__version__}: {scene.name} ({scene.mesh.nodes} nodes)")
+    if getattr(scene, "time", None) is not None:
+        return _run_kinetics(scene, outdir, args, say)
+    if args.resume:
+        say("--resume: a static scene has nothing to resume; solving it")
     eq, summary = run_scene(scene, outdir, progress=say)
     e = summary["energy"]
     say(
@@ -56,12 +61,61 @@ def _cmd_run(args):
     return EXIT_OK
 
 
+def _run_kinetics(scene, outdir, args, say):
+    from .simulate import run_kinetics
+
+    if args.resume and outdir.is_dir() and (outdir / "summary.json").exists():
+        say(f"{outdir} is already a finished run; nothing to resume")
+        return EXIT_OK
+    run, summary = run_kinetics(scene, outdir, resume=args.resume, progress=not args.quiet)
+    k, ev = summary["kinetics"], summary["events"]
+    say(
+        f"{k['steps']} steps to t = {k['t_end']:g} s in {k['wall_time_s']:.1f} s "
+        f"({k['iterations_total']} iterations); {ev['stop_reason']}"
+        + (f"; first overhang at t = {ev['first_overhang_t']:g} s" if ev["first_overhang_t"] is not None else "")
+    )
+    say(f"wrote {outdir}")
+    if not run.ok:
+        print(f"energymin: {scene.name}: {run.stop_reason}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
 def _cmd_plot(args):
     from .plot import plot_run
 
     for path in plot_run(args.outdir):
         print(path)
     return EXIT_OK
+
+
+def _cmd_bench(args):
+    from . import bench
+
+    problems = [v.strip() for v in args.problems.split(",") if v.strip()]
+    try:
+        nodes = [int(v) for v in args.nodes.split(",") if v.strip()]
+    except ValueError:
+        nodes = []
+    unknown = [p for p in problems if p not in bench.PROBLEMS]
+    if unknown or not problems or not nodes or min(nodes) < 20 or args.repeats < 1:
+        print(
+            f"energymin: bench: --problems from {','.join(bench.PROBLEMS)} (got {args.problems!r}), "
+            f"--nodes integers >= 20 (got {args.nodes!r}), --repeats >= 1 (got {args.repeats})",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    command = (
+        f"energymin bench --problems {','.join(problems)} --nodes {','.join(map(str, nodes))} "
+        f"--repeats {args.repeats} --reference-nodes {args.reference_nodes} --reference-gtol {args.reference_gtol:g}"
+    )
+    text, rows = bench.report(
+        problems, nodes, args.repeats, args.reference_nodes, command, args.plot, reference_gtol=args.reference_gtol
+    )
+    print(text)
+    if args.markdown:
+        Path(args.markdown).write_text(text)
+    return EXIT_OK if all(r["converged"] for r in rows) else EXIT_NOT_CONVERGED
 
 
 def build_parser():
@@ -74,6 +128,8 @@ def build_parser():
     p.add_argument("-o", "--output", help="output folder (default: <scene>_out)")
     p.add_argument("--nodes", type=int, help="override mesh.nodes")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.add_argument("--resume", action="store_true",
+                   help="kinetics: continue from the last checkpoint in OUTDIR.partial")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("check", help="validate a scene and print what it models")
@@ -83,6 +139,16 @@ def build_parser():
     p = sub.add_parser("plot", help="draw the figures of a finished run (PNG)")
     p.add_argument("outdir")
     p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("bench", help="time reference problems against node count; print a markdown table")
+    p.add_argument("--problems", default="tether,bleb,small_force", help="comma-separated (default: all)")
+    p.add_argument("--nodes", default="50,100,200,400,800", help="comma-separated node counts")
+    p.add_argument("--repeats", type=int, default=5, help="fresh solves per node count (default 5)")
+    p.add_argument("--reference-nodes", type=int, default=1600, help="fine reference without a closed form")
+    p.add_argument("--reference-gtol", type=float, default=1e-8, help="solver.gtol of the reference solves")
+    p.add_argument("--plot", help="write error vs nodes / time (PNG)")
+    p.add_argument("--markdown", help="also write the table to this file")
+    p.set_defaults(func=_cmd_bench)
     return parser
 
 

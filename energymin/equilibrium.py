@@ -168,11 +168,11 @@ def _pole_stiffness(scene):
     return 10.0 * f0 / abs(scene.pole.height)
 
 
-def _make_problem(scene, dt, phi, multiplier, stiffness):
+def _make_problem(scene, dt, phi, multiplier, stiffness, coat=None):
     return Problem(
         dt=dt,
         area=scene.membrane.area,
-        terms=model.build_terms(scene, phi, multiplier, stiffness),
+        terms=model.build_terms(scene, phi, multiplier, stiffness, coat),
         kappa=scene.membrane.kappa,
     )
 
@@ -185,12 +185,12 @@ class _Tally:
     linker_iterations: int = 0
 
 
-def _solve_mechanics(scene, dt, x, phi, multiplier, tally, gtol=None):
+def _solve_mechanics(scene, dt, x, phi, multiplier, tally, gtol=None, coat=None):
     """Minimise at a fixed phi; with pole-height control, iterate the multiplier."""
     s = scene.solver
     gtol = s.gtol if gtol is None else gtol
     if scene.pole is None:
-        prob = _make_problem(scene, dt, phi, 0.0, 0.0)
+        prob = _make_problem(scene, dt, phi, 0.0, 0.0, coat)
         m = minimize(prob, x, gtol, s.maxiter, s.history)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
@@ -199,7 +199,7 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, gtol=None):
     mu = _pole_stiffness(scene)
     held = False
     for k in range(MAX_OUTER):
-        prob = _make_problem(scene, dt, phi, multiplier, mu)
+        prob = _make_problem(scene, dt, phi, multiplier, mu, coat)
         m = minimize(prob, x, gtol, s.maxiter, s.history)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
@@ -220,7 +220,9 @@ def _phi_steady(scene, profile):
     return analytic.phi_eq(profile.z, lk.stiffness, lk.bond_length, lk.zeta, KBT)
 
 
-def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None, phi_tol=PHI_TOL, phi_start=None):
+def solve_on_grid(
+    scene, dt, x, phi=None, multiplier=0.0, tally=None, phi_tol=PHI_TOL, phi_start=None, coat=None
+):
     """Equilibrium on one node distribution, warm-started from ``x``.
 
     With linkers and no ``phi`` given (and no fixed phi in the scene), the
@@ -238,6 +240,9 @@ def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None, phi_tol=PH
     phi_start : field or None
         Where the linker fixed point starts (e.g. the previous stage's
         steady state); default: phi_eq at z = 0.
+    coat : coat field or None
+        Spontaneous curvature to use instead of the scene's (e.g. C following
+        [PS] in the kinetics).
     multiplier : float
         Starting holding force for pole-height control, pN.
     phi_tol : float
@@ -254,13 +259,13 @@ def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None, phi_tol=PH
     if scene.linkers is not None and phi is None:
         phi = phi_start if phi_start is not None else model.initial_phi(scene)
     if not steady:
-        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally)
+        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally, None, coat)
         return prob, m, multiplier, phi, held
     ok = False
     tally.linker_iterations = 0
     mixer = Anderson(memory=5)
     for k in range(MAX_OUTER):
-        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally)
+        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally, None, coat)
         x = m.x
         p = prob.profile(x)
         old = phi.at(p.a_node)
@@ -274,7 +279,7 @@ def solve_on_grid(scene, dt, x, phi=None, multiplier=0.0, tally=None, phi_tol=PH
     return prob, m, multiplier, phi, ok
 
 
-def solve(scene, x0=None, dt0=None, phi=None, progress=None):
+def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multiplier=None, adapt=True):
     """Mechanical equilibrium of a static scene.
 
     Parameters
@@ -286,6 +291,14 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
     phi : field, optional
         Hold the bound-linker fraction at this field instead of solving for
         the steady state.
+    coat : coat field, optional
+        Spontaneous curvature instead of the scene's.
+    multiplier : float, optional
+        Starting holding force of pole-height control (a warm start), pN.
+    adapt : bool
+        With an adaptive distribution, end with a solve on a distribution
+        adapted to the solution.  False keeps a warm start's distribution
+        (the kinetics regrid on their own schedule).
     progress : callable, optional
         Called with a short message after each stage.
 
@@ -296,9 +309,8 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
     t_start = time.perf_counter()
     n = scene.mesh.nodes - 1  # segments
     adaptive = scene.mesh.distribution == "adaptive"
-    area = scene.membrane.area
     if x0 is not None and dt0 is not None:
-        counts = stage_nodes(n, from_flat=False, adaptive=adaptive)
+        counts = stage_nodes(n, from_flat=False, adaptive=adaptive and adapt)
         dt = numpy.asarray(dt0, float)
         x = numpy.asarray(x0, float)
     else:
@@ -306,9 +318,10 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
         counts = stage_nodes(n, from_flat=not numpy.any(x), adaptive=adaptive)
         if counts[0] != n:
             dt, x = guess.initial_guess(scene, counts[0])
-    multiplier = 0.0
-    if scene.pole is not None:
-        multiplier = float(analytic.tether_force(scene.membrane.kappa, scene.membrane.tension))
+    if multiplier is None:
+        multiplier = 0.0
+        if scene.pole is not None:
+            multiplier = float(analytic.tether_force(scene.membrane.kappa, scene.membrane.tension))
     tally = _Tally()
     stages = []
     prob = None
@@ -325,7 +338,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
         before = tally.iterations
         final = i == len(counts) - 1
         prob, m, multiplier, phi_field, ok = solve_on_grid(
-            scene, dt, x, phi, multiplier, tally, PHI_TOL if final else COARSE_PHI_TOL, phi_field
+            scene, dt, x, phi, multiplier, tally, PHI_TOL if final else COARSE_PHI_TOL, phi_field, coat
         )
         x = m.x
         stages.append(
@@ -338,12 +351,12 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None):
         )
         if progress is not None:
             progress(f"stage {len(stages)}/{len(counts)}: {count + 1} nodes, {stages[-1]['iterations']} iterations")
-    return _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start)
+    return _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start, coat)
 
 
-def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start):
+def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start, coat=None):
     p = prob.profile(x)
-    coat = model.coat_of(scene)
+    coat = coat if coat is not None else model.coat_of(scene)
     C = coat.at(p.a_node) if coat is not None else numpy.zeros_like(p.r)
     phi_nodes = phi_field.at(p.a_node) if scene.linkers is not None else None
     parts = prob.breakdown(x)

@@ -19,7 +19,7 @@ import autograd.numpy as np
 import numpy
 from autograd.tracer import getval
 
-__all__ = ["CoatStep", "MaterialField", "UniformField"]
+__all__ = ["CoatStep", "ScaledCoat", "MaterialField", "UniformField"]
 
 _LOG2 = float(numpy.log(2.0))
 _UMAX = 30.0
@@ -71,13 +71,15 @@ class CoatStep:
         f2 = 0.25 * (2.0 * d - 2.0 * lc - self.width * t)
         return f1, f2
 
-    def integrals(self, bounds):
+    def integrals(self, bounds, a_node=None):
         """Integrals of C and C^2 over consecutive intervals of ``a``.
 
         Parameters
         ----------
         bounds : (m+1,) float
             Increasing area coordinates, nm^2.
+        a_node : (m,) float, optional
+            A point inside each interval (unused here; see ScaledCoat).
 
         Returns
         -------
@@ -88,6 +90,37 @@ class CoatStep:
         """
         f1, f2 = self._primitives(bounds)
         return (self.value * (f1[1:] - f1[:-1]), self.value**2 * (f2[1:] - f2[:-1]))
+
+
+class ScaledCoat:
+    """A coat whose curvature varies on the material: C(a) = g(a) sigma(a).
+
+    ``sigma`` is the unit coat step (a :class:`CoatStep` of value 1) and ``g``
+    a smooth field (e.g. gamma [PS] from the lipid kinetics).  Over a cell,
+    g is taken at the node and the step is integrated exactly, so the coat
+    edge keeps the accuracy of :class:`CoatStep`.
+
+    Parameters
+    ----------
+    step : CoatStep
+        The coat, of value 1.
+    g : field with ``at(a)``
+        Curvature on the coat, 1/nm.
+    """
+
+    def __init__(self, step, g):
+        self.step = step
+        self.g = g
+
+    def at(self, a):
+        """C at area coordinates ``a`` ((m,)) -> (m,) 1/nm."""
+        return self.g.at(a) * self.step.at(a) / self.step.value
+
+    def integrals(self, bounds, a_node):
+        """Integrals of C and C^2 over the cells (see :meth:`CoatStep.integrals`)."""
+        int_s, int_s2 = self.step.integrals(bounds)
+        g = self.g.at(a_node) / self.step.value
+        return g * int_s, g**2 * int_s2
 
 
 class UniformField:

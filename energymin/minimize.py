@@ -23,6 +23,13 @@ from dataclasses import dataclass
 import numpy
 from autograd import value_and_grad
 from scipy.optimize import minimize as _scipy_minimize
+from threadpoolctl import ThreadpoolController
+
+#: scipy's L-BFGS-B calls BLAS on vectors and matrices of the size of the
+#: history; multithreaded OpenBLAS spends far longer waking its threads than
+#: computing (measured: 7 ms per iteration at 100 unknowns on 2 busy cores,
+#: negligible with one thread), so the minimiser runs BLAS single-threaded.
+_THREADS = ThreadpoolController()
 
 __all__ = ["Minimum", "minimize", "check_gradient"]
 
@@ -136,21 +143,22 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
             message = "already converged at the start"
             nfev += objective.nfev
             break
-        res = _scipy_minimize(
-            objective,
-            x / scale,
-            jac=True,
-            method="L-BFGS-B",
-            callback=check,
-            options={
-                "maxiter": max(1, maxiter - nit),
-                "maxcor": history,
-                "ftol": 0.0,
-                "gtol": 0.0,
-                "maxls": 40,
-                "maxfun": 10 * maxiter,
-            },
-        )
+        with _THREADS.limit(limits=1, user_api="blas"):
+            res = _scipy_minimize(
+                objective,
+                x / scale,
+                jac=True,
+                method="L-BFGS-B",
+                callback=check,
+                options={
+                    "maxiter": max(1, maxiter - nit),
+                    "maxcor": history,
+                    "ftol": 0.0,
+                    "gtol": 0.0,
+                    "maxls": 40,
+                    "maxfun": 10 * maxiter,
+                },
+            )
         nit += int(res.nit)
         nfev += objective.nfev
         message = str(res.message)

@@ -17,8 +17,8 @@ __all__ = ["coat_of", "build_terms", "core_length", "initial_phi"]
 def coat_of(scene):
     """The spontaneous-curvature field of the scene, or None."""
     c = scene.curvature
-    if c is None:
-        return None
+    if c is None or c.value is None:
+        return None  # no coat, or C set by the lipid kinetics
     return CoatStep(c.value, c.area, c.edge_width)
 
 
@@ -31,7 +31,7 @@ def initial_phi(scene):
     return UniformField(1.0 / (1.0 + lk.zeta))
 
 
-def build_terms(scene, phi=None, pole_multiplier=0.0, pole_stiffness=0.0):
+def build_terms(scene, phi=None, pole_multiplier=0.0, pole_stiffness=0.0, coat=None):
     """The energy terms of a scene, each a function of the profile.
 
     Parameters
@@ -41,6 +41,8 @@ def build_terms(scene, phi=None, pole_multiplier=0.0, pole_stiffness=0.0):
         Bound-linker fraction on the area coordinate (scenes with linkers).
     pole_multiplier, pole_stiffness : float
         Augmented-Lagrangian state of pole-height control (pN, pN/nm).
+    coat : coat field or None
+        Spontaneous curvature to use instead of the scene's.
 
     Returns
     -------
@@ -50,7 +52,7 @@ def build_terms(scene, phi=None, pole_multiplier=0.0, pole_stiffness=0.0):
     """
     m = scene.membrane
     terms = {
-        "bending": bending.term(m.kappa, coat_of(scene)),
+        "bending": bending.term(m.kappa, coat if coat is not None else coat_of(scene)),
         "tension": tension.term(m.tension),
     }
     if scene.pressure is not None:

@@ -340,4 +340,90 @@ def plot_run(outdir: str | os.PathLike, dpi: int = 150) -> list[Path]:
         axes[1].set_title(f"zoom: s < {s_hi:.4g} nm")
     fig.suptitle(title)
     paths.append(_save(fig, outdir / "curvature.png", dpi))
+    if run.timeseries is not None:
+        paths.extend(plot_kinetics(outdir, run, dpi))
+    return paths
+
+
+def load_shapes(outdir: str | os.PathLike) -> list[dict]:
+    """The saved shapes of a kinetics run (result.npz): a list of dicts with
+    ``t`` and the profile columns, in time order."""
+    with np.load(Path(outdir) / _io.RESULT_FILE) as f:
+        count = int(f["count"])
+        times = f["t"]
+        cols = ("s", "r", "z", "psi", "H", "C", "phi")
+        return [{"t": float(times[k]), **{c: f[f"{c}_{k}"] for c in cols}} for k in range(count)]
+
+
+def plot_shape_sequence(shapes, ax=None, color_by="phi", max_shapes=8):
+    """Shapes of a kinetics run, offset side by side, coloured by phi (or C).
+
+    Returns the artists.
+    """
+    if ax is None:
+        ax = _new_axes(figsize=(10, 4))
+    pick = np.unique(np.linspace(0, len(shapes) - 1, min(max_shapes, len(shapes))).round().astype(int))
+    chosen = [shapes[k] for k in pick]
+    half = max((zoom_radius(sh) or float(np.nanmax(sh["r"]))) for sh in chosen)
+    arts = []
+    for k, sh in enumerate(chosen):
+        keep = np.asarray(sh["r"]) <= half
+        prof = {c: np.asarray(v)[keep] for c, v in sh.items() if c != "t"}
+        prof["r"] = prof["r"]
+        shifted = dict(prof)
+        arts += plot_profile(shifted, ax=ax, color_by=color_by, colorbar=False)
+        # move the last drawn artists to their slot
+        offset = 2.2 * half * k
+        for art in arts[-3:]:
+            if hasattr(art, "get_segments"):
+                art.set_segments([seg + [offset, 0.0] for seg in art.get_segments()])
+            elif hasattr(art, "get_xdata"):
+                art.set_xdata(np.asarray(art.get_xdata(), float) + offset)
+        ax.text(offset, ax.get_ylim()[0], f"t = {sh['t']:g} s", ha="center", va="bottom", fontsize=8)
+    ax.relim()
+    ax.autoscale_view()
+    ax.set_xlim(-1.2 * half, 2.2 * half * (len(chosen) - 1) + 1.2 * half)
+    ax.set_aspect("equal", adjustable="datalim")
+    return arts
+
+
+def plot_kinetics(outdir, run=None, dpi=150) -> list[Path]:
+    """``timecourse.png`` (z_max, phi at the pole and C at the pole against t)
+    and ``shapes.png`` (the saved shapes coloured by phi) of a kinetics run."""
+    outdir = Path(outdir)
+    run = run if run is not None else _io.read_run(outdir)
+    ts = run.timeseries
+    t = np.asarray(ts["t"], float)
+    fig = Figure(figsize=(12, 3.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 3)
+    axes[0].plot(t, ts["z_max"], "-")
+    axes[0].set_ylabel("z_max (nm)")
+    phi = np.asarray(ts["phi_pole"], float)
+    axes[1].plot(t, phi, "-")
+    axes[1].set_ylabel("phi at the pole")
+    axes[1].set_ylim(-0.02, 1.02)
+    axes[2].plot(t, ts["C_pole"], "-")
+    axes[2].set_ylabel("C at the pole (1/nm)")
+    ev = run.summary.get("events", {}) or {}
+    for ax in axes:
+        ax.set_xlabel("t (s)")
+        if ev.get("first_overhang_t") is not None:
+            ax.axvline(ev["first_overhang_t"], color="0.5", ls="--", lw=0.8, label="first overhang")
+    if ev.get("first_overhang_t") is not None:
+        axes[0].legend(loc="best", fontsize=8)
+    fig.suptitle(_title(run))
+    paths = [_save(fig, outdir / "timecourse.png", dpi)]
+    if (outdir / _io.RESULT_FILE).exists():
+        shapes = load_shapes(outdir)
+        fig = Figure(figsize=(12, 4), layout="constrained")
+        FigureCanvasAgg(fig)
+        ax = fig.add_subplot()
+        has_phi = any(np.isfinite(np.asarray(sh["phi"], float)).any() for sh in shapes)
+        arts = plot_shape_sequence(shapes, ax=ax, color_by="phi" if has_phi else "C")
+        mappable = next((a for a in arts if hasattr(a, "get_segments")), None)
+        if mappable is not None:
+            fig.colorbar(mappable, ax=ax).set_label(COLOR_LABELS.get("phi" if has_phi else "C", ""))
+        fig.suptitle(f"{run.name}: shapes")
+        paths.append(_save(fig, outdir / "shapes.png", dpi))
     return paths

@@ -14,9 +14,16 @@ Units follow :mod:`energymin.units`: nm, pN, pN nm, s, pN/nm^2, pN/nm.
 The schema is table driven: :data:`TABLES` maps each TOML table to its
 dataclass and a list of :class:`KeySpec`; cross-key rules are :class:`Rule`
 entries on the table (:attr:`TableSpec.rules`) and cross-table rules live in
-:data:`SCENE_RULES`. Adding a table (for example the kinetics tables of
-issue 3) means adding a frozen dataclass, a :class:`TableSpec` in
-:data:`TABLES` and a field of the same name on :class:`Scene`.
+:data:`SCENE_RULES`. Adding a table means adding a frozen dataclass, a
+:class:`TableSpec` in :data:`TABLES` and a field of the same name on
+:class:`Scene`; a table whose stored fields are derived from the keys as
+given (``[time]``: ``step`` or ``steps``) normalises them in
+:attr:`TableSpec.finish`.
+
+Kinetics: ``[time]`` makes the scene a time course (the membrane at
+mechanical equilibrium at each step); ``[lipids]`` adds PS kinetics that set
+C = gamma [PS] on the coat; ``[noise]`` adds seeded noise on the linker
+fraction phi. In a kinetics scene ``linkers.phi`` is the initial value.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ try:
 except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
+from .kinetics.lipids import PRESETS as _PS_PRESETS
 from .units import KBT
 
 __all__ = [
@@ -46,6 +54,9 @@ __all__ = [
     "Curvature",
     "Linkers",
     "Solver",
+    "Time",
+    "Lipids",
+    "Noise",
     "Scene",
     "KeySpec",
     "Rule",
@@ -247,9 +258,11 @@ class Curvature:
 
     Parameters
     ----------
-    value : float
+    value : float or None
         Spontaneous curvature C on the coat, 1/nm, |C| <= 1; positive
-        favours outward buds.
+        favours outward buds. Required without ``[lipids]``; ``None`` (and
+        not allowed in the file) with ``[lipids]``, where C = gamma [PS] on
+        the coat evolves in time.
     area : float
         Coat area a_coat, nm^2, carried by the material area coordinate;
         0 < area < membrane.area.
@@ -258,7 +271,7 @@ class Curvature:
         nm^2; 0 < edge_width < area (default area/20).
     """
 
-    value: float
+    value: Optional[float]
     area: float
     edge_width: float
 
@@ -281,8 +294,10 @@ class Linkers:
         k_off0 / k_on, dimensionless.
     phi : float or None
         Bound fraction. ``None``: solve to the linker steady state
-        phi = phi_eq(z) consistent with the shape. A number in [0, 1]: hold
-        phi fixed and uniform.
+        phi = phi_eq(z) consistent with the shape. A number in [0, 1]: in a
+        static scene hold phi fixed and uniform; in a kinetics scene (with
+        ``[time]``) the uniform initial value, which then evolves by Bell's
+        law.
     """
 
     stiffness: float
@@ -313,6 +328,106 @@ class Solver:
 
 
 @dataclass(frozen=True)
+class Time:
+    """Time stepping of a kinetics scene.
+
+    The file gives ``duration`` and exactly one of ``step`` or ``steps``;
+    both are stored, normalised so that ``steps * step == duration``:
+    ``steps = max(1, round(duration / step))``, ``step = duration / steps``.
+
+    Parameters
+    ----------
+    duration : float
+        Length of the run, s, > 0.
+    step : float
+        Time step, s, 0 < step <= duration.
+    steps : int
+        Number of steps, >= 1.
+    save_every : int
+        Save the shape every this many steps (default max(1, steps // 50)).
+    checkpoint_every : int
+        Write a checkpoint every this many steps.
+    max_halvings : int
+        How many times a step whose minimisation fails is halved before the
+        run gives up, 0 to 12.
+    regrid_every : int
+        Redistribute the nodes every this many steps.
+    pinch_radius : float
+        A neck narrower than this ends the run as a pinch-off, nm, > 0.
+    """
+
+    duration: float
+    step: Optional[float] = None
+    steps: Optional[int] = None
+    save_every: Optional[int] = None
+    checkpoint_every: int = 10
+    max_halvings: int = 5
+    regrid_every: int = 10
+    pinch_radius: float = 3.0
+
+
+@dataclass(frozen=True)
+class Lipids:
+    """PS kinetics on the coat; sets C = gamma [PS] there.
+
+    d[PS]/dt = k_scr/(K_m + [PS]) e^(alpha H) [PS] - k_P4 [PS] e^(beta H),
+    with H the local mean curvature (1/nm). [PS] is in an arbitrary
+    concentration unit ("conc"); the presets use [PS](0) = ps0 = 1. See
+    :mod:`energymin.kinetics.lipids` for the calibration of the presets.
+
+    Parameters
+    ----------
+    preset : str
+        ``"wt"``, ``"fast"`` (constitutively active scramblase), ``"slow"``
+        (Scott-syndrome-like defect) or ``"custom"``. The rate keys default to
+        the preset's values; with ``"custom"`` k_scr, K_m, k_P4, gamma and ps0
+        are required.
+    k_scr : float
+        Scramblase rate, conc/s, > 0.
+    K_m : float
+        Scramblase saturation constant, conc, > 0.
+    k_P4 : float
+        Flippase rate, 1/s, > 0.
+    gamma : float
+        Spontaneous curvature per concentration, 1/(nm conc), > 0.
+    ps0 : float
+        Initial [PS] on the coat, conc, > 0.
+    alpha, beta : float
+        Curvature feedback of the scramblase and flippase, nm; 0 = off.
+    """
+
+    preset: str = "wt"
+    k_scr: float = _PS_PRESETS["wt"]["k_scr"]
+    K_m: float = _PS_PRESETS["wt"]["K_m"]
+    k_P4: float = _PS_PRESETS["wt"]["k_P4"]
+    gamma: float = _PS_PRESETS["wt"]["gamma"]
+    ps0: float = _PS_PRESETS["wt"]["ps0"]
+    alpha: float = 0.0
+    beta: float = 0.0
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Seeded noise on the linker bound fraction phi.
+
+    Parameters
+    ----------
+    initial : float
+        Standard deviation of a Gaussian fluctuation added to the initial phi
+        (per node), >= 0.
+    amplitude : float
+        Spatio-temporal noise: standard deviation per sqrt(second) added to
+        phi at each step (amplitude sqrt(dt) per node), 1/sqrt(s), >= 0.
+    seed : int
+        Seed of ``numpy.random.default_rng``, >= 0.
+    """
+
+    initial: float = 0.0
+    amplitude: float = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
 class Scene:
     """A validated scene.
 
@@ -329,6 +444,9 @@ class Scene:
         Each ``None`` when its table is absent: that term is not modelled.
     solver : Solver
         Solver settings (defaults when ``[solver]`` is absent).
+    time, lipids, noise : optional
+        The kinetics tables; ``None`` when absent (``time is None``: a static
+        scene).
     source : str
         Where the scene came from (file path or ``"<dict>"``). Not part of
         equality, so a scene equals its own round trip through a dict.
@@ -343,6 +461,9 @@ class Scene:
     curvature: Optional[Curvature] = None
     linkers: Optional[Linkers] = None
     solver: Solver = field(default_factory=Solver)
+    time: Optional[Time] = None
+    lipids: Optional[Lipids] = None
+    noise: Optional[Noise] = None
     source: str = field(default="<dict>", compare=False)
 
 
@@ -511,6 +632,10 @@ class TableSpec:
         Cross-key checks, run after every key passed.
     doc : str
         One-line description.
+    finish : callable or None
+        ``finish(values) -> values``, run after the rules: fills fields
+        derived from the keys as given (``[time]`` stores both ``step`` and
+        ``steps``).
     """
 
     name: str
@@ -521,6 +646,7 @@ class TableSpec:
     exactly_one: Sequence[tuple] = ()
     rules: Sequence[Rule] = ()
     doc: str = ""
+    finish: Optional[Callable[[dict], dict]] = None
 
     def key(self, name: str) -> KeySpec:
         for spec in self.keys:
@@ -586,7 +712,10 @@ TABLES: dict = {
         "curvature",
         Curvature,
         _spec_list(
-            KeySpec("value", "float", REQUIRED, abs_le(1.0), "1/nm", "spontaneous curvature C on the coat"),
+            KeySpec(
+                "value", "optfloat", None, abs_le(1.0), "1/nm",
+                "spontaneous curvature C on the coat (required without [lipids], not allowed with it)",
+            ),
             KeySpec("area", "float", REQUIRED, gt(0), "nm^2", "coat area (material coordinate)"),
             KeySpec(
                 "edge_width", "float", lambda v: v["area"] / 20.0, gt(0), "nm^2",
@@ -615,7 +744,8 @@ TABLES: dict = {
             KeySpec("zeta", "float", 0.01, gt(0), "", "k_off0 / k_on"),
             KeySpec(
                 "phi", "optfloat", None, interval(0, 1), "",
-                "fixed uniform bound fraction; absent = steady state phi_eq(z)",
+                "uniform bound fraction: held fixed in a static scene, the initial value "
+                "with [time]; absent = steady state phi_eq(z)",
             ),
         ),
         doc="membrane-cortex linkers",
@@ -630,6 +760,99 @@ TABLES: dict = {
         ),
         fill_defaults=True,
         doc="L-BFGS settings",
+    ),
+    "time": TableSpec(
+        "time",
+        Time,
+        _spec_list(
+            KeySpec("duration", "float", REQUIRED, gt(0), "s", "length of the run"),
+            KeySpec("step", "float", REQUIRED, gt(0), "s", "time step (or give steps)"),
+            KeySpec(
+                "steps", "int", REQUIRED, ge(1), "", "number of steps (or give step)",
+                alias=True,
+            ),
+            KeySpec(
+                "save_every", "int", lambda v: max(1, _time_steps(v) // 50), ge(1), "",
+                "save the shape every this many steps (default max(1, steps // 50))",
+            ),
+            KeySpec("checkpoint_every", "int", 10, ge(1), "", "write a checkpoint every this many steps"),
+            KeySpec(
+                "max_halvings", "int", 5, interval(0, 12), "",
+                "halvings of a step whose minimisation fails before giving up",
+            ),
+            KeySpec("regrid_every", "int", 10, ge(1), "", "redistribute the nodes every this many steps"),
+            KeySpec(
+                "pinch_radius", "float", 3.0, gt(0), "nm",
+                "a neck narrower than this ends the run (pinch-off)",
+            ),
+        ),
+        exactly_one=(("step", "steps"),),
+        rules=(
+            Rule(
+                "time.step",
+                lambda v: v.get("step") is None or v["step"] <= v["duration"],
+                "a number > 0 and <= time.duration (s)",
+                problem=lambda v: f"longer than the run (time.duration = {_toml_repr(v['duration'])} s)",
+                value=lambda v: v["step"],
+            ),
+        ),
+        finish=lambda v: _finish_time(v),
+        doc="time stepping (a kinetics scene)",
+    ),
+    "lipids": TableSpec(
+        "lipids",
+        Lipids,
+        _spec_list(
+            KeySpec(
+                "preset", "str", "wt", one_of("wt", "fast", "slow", "custom"), "",
+                "rate preset; the rate keys default to its values",
+            ),
+            KeySpec(
+                "k_scr", "float", lambda v: _preset_rate(v, "k_scr"), gt(0), "conc/s",
+                "scramblase rate",
+            ),
+            KeySpec(
+                "K_m", "float", lambda v: _preset_rate(v, "K_m"), gt(0), "conc",
+                "scramblase saturation constant",
+            ),
+            KeySpec("k_P4", "float", lambda v: _preset_rate(v, "k_P4"), gt(0), "1/s", "flippase rate"),
+            KeySpec(
+                "gamma", "float", lambda v: _preset_rate(v, "gamma"), gt(0), "1/(nm conc)",
+                "spontaneous curvature per concentration, C = gamma [PS]",
+            ),
+            KeySpec(
+                "ps0", "float", lambda v: _preset_rate(v, "ps0"), gt(0), "conc",
+                "initial [PS] on the coat",
+            ),
+            KeySpec("alpha", "float", 0.0, None, "nm", "curvature feedback of the scramblase, e^(alpha H)"),
+            KeySpec("beta", "float", 0.0, None, "nm", "curvature feedback of the flippase, e^(beta H)"),
+        ),
+        rules=tuple(
+            Rule(
+                f"lipids.{_k}",
+                (lambda v, _k=_k: v[_k] is not None),
+                f"a number > 0 ({_u}), required with lipids.preset = \"custom\"",
+                problem=lambda v: 'missing (required with preset = "custom")',
+            )
+            for _k, _u in (
+                ("k_scr", "conc/s"), ("K_m", "conc"), ("k_P4", "1/s"),
+                ("gamma", "1/(nm conc)"), ("ps0", "conc"),
+            )
+        ),
+        doc="PS kinetics on the coat (C = gamma [PS])",
+    ),
+    "noise": TableSpec(
+        "noise",
+        Noise,
+        _spec_list(
+            KeySpec("initial", "float", 0.0, ge(0), "", "std of a Gaussian fluctuation of the initial phi"),
+            KeySpec(
+                "amplitude", "float", 0.0, ge(0), "1/sqrt(s)",
+                "spatio-temporal noise on phi: std amplitude sqrt(dt) per node and step",
+            ),
+            KeySpec("seed", "int", 0, ge(0), "", "seed of numpy.random.default_rng"),
+        ),
+        doc="seeded noise on the linker fraction phi",
     ),
 }
 """Table name -> :class:`TableSpec`, in checking and writing order."""
@@ -652,8 +875,67 @@ SCENE_RULES: tuple = (
         ),
         value=lambda s: s["curvature"]["area"],
     ),
+    Rule(
+        "time",
+        lambda s: s["lipids"] is None or s["time"] is not None,
+        "a [time] table (duration and step) when [lipids] is given",
+        problem=lambda s: "missing table (required by [lipids])",
+    ),
+    Rule(
+        "curvature",
+        lambda s: s["lipids"] is None or s["curvature"] is not None,
+        "a [curvature] table with the coat area when [lipids] is given (C = lipids.gamma [PS] on the coat)",
+        problem=lambda s: "missing table (required by [lipids])",
+    ),
+    Rule(
+        "curvature.value",
+        lambda s: s["lipids"] is None or s["curvature"] is None or s["curvature"]["value"] is None,
+        "no curvature.value with [lipids]: C = lipids.gamma [PS] on the coat "
+        "(set lipids.gamma and lipids.ps0 instead)",
+        problem=lambda s: "given together with [lipids]",
+        value=lambda s: s["curvature"]["value"],
+    ),
+    Rule(
+        "curvature.value",
+        lambda s: s["curvature"] is None or s["lipids"] is not None or s["curvature"]["value"] is not None,
+        "a number with |value| <= 1 (1/nm)",
+        problem=lambda s: "missing (required without [lipids])",
+    ),
+    Rule(
+        "linkers",
+        lambda s: s["noise"] is None or s["linkers"] is not None,
+        "a [linkers] table when [noise] is given (the noise acts on the bound fraction phi)",
+        problem=lambda s: "missing table (required by [noise])",
+    ),
+    Rule(
+        "time",
+        lambda s: s["noise"] is None or s["time"] is not None,
+        "a [time] table (duration and step) when [noise] is given",
+        problem=lambda s: "missing table (required by [noise])",
+    ),
 )
 """Checks across tables, run after every table passed."""
+
+
+def _time_steps(v) -> int:
+    """Number of steps from [time] values holding ``steps`` or ``step``."""
+    if v.get("steps") is not None:
+        return int(v["steps"])
+    return max(1, int(round(v["duration"] / v["step"])))
+
+
+def _finish_time(v) -> dict:
+    out = dict(v)
+    steps = _time_steps(v)
+    out["steps"] = steps
+    out["step"] = v["duration"] / steps
+    return out
+
+
+def _preset_rate(v, key):
+    """Default of a [lipids] rate key: the preset's value (None for custom)."""
+    preset = _PS_PRESETS.get(v.get("preset"))
+    return None if preset is None else preset[key]
 
 _TOP_KEYS = ("name",)
 _NAME_ALLOWED = "a non-empty string"
@@ -737,6 +1019,8 @@ def _parse_table(tspec: TableSpec, raw: Mapping, source: str) -> dict:
             values[spec.target] = spec.default
     for rule in tspec.rules:
         _apply_rule(rule, values, source)
+    if tspec.finish is not None:
+        values = tspec.finish(values)
     return values
 
 
@@ -1041,10 +1325,15 @@ def describe(scene: Scene) -> str:
         )
     if scene.curvature is not None:
         c = scene.curvature
-        inv = f"1/|C| = {_g(1 / abs(c.value))} nm; " if c.value != 0 else ""
+        if c.value is None:
+            inv = ""
+            ctext = "C = gamma [PS] (PS kinetics, below)"
+        else:
+            inv = f"1/|C| = {_g(1 / abs(c.value))} nm; " if c.value != 0 else ""
+            ctext = f"C = {_g(c.value)} 1/nm"
         term(
             "spontaneous curvature",
-            f"C = {_g(c.value)} 1/nm on a coat of area {_g(c.area)} nm^2, "
+            f"{ctext} on a coat of area {_g(c.area)} nm^2, "
             f"edge width {_g(c.edge_width)} nm^2",
         )
         term(
@@ -1054,12 +1343,18 @@ def describe(scene: Scene) -> str:
         )
     if scene.linkers is not None:
         lk = scene.linkers
+        kinetic = scene.time is not None
         if lk.phi is None:
             mode = "steady state phi = phi_eq(z)"
+            if kinetic:
+                mode = "Bell kinetics from the unstretched steady state phi_eq(0) = 1/(1 + zeta)"
             phi0 = 1.0 / (1.0 + lk.zeta)
             phitext = f"phi_eq(0) = 1/(1+zeta) = {_g(phi0)}"
         else:
-            mode = f"fixed uniform phi = {_g(lk.phi)}"
+            if kinetic:
+                mode = f"Bell kinetics from initial uniform phi = {_g(lk.phi)}"
+            else:
+                mode = f"fixed uniform phi = {_g(lk.phi)}"
             phi0 = lk.phi
             phitext = f"phi = {_g(phi0)}"
         term(
@@ -1080,6 +1375,62 @@ def describe(scene: Scene) -> str:
             )
         else:
             term("", "bond_length = 0: k_off does not depend on the force")
+        if kinetic:
+            term(
+                "",
+                f"k_off0 = zeta k_on = {_g(lk.zeta * lk.k_on)} 1/s; relaxation time "
+                f"1/(k_on + k_off0) = {_g(1 / (lk.k_on * (1 + lk.zeta)))} s at z = 0",
+            )
+    if scene.lipids is not None:
+        from .kinetics import lipids as _lip
+
+        lp = scene.lipids
+        rates = _lip.params(lp)
+        label = "custom rates" if lp.preset == "custom" else f'preset "{lp.preset}"'
+        term(
+            "PS kinetics",
+            f"{label}: k_scr = {_g(lp.k_scr)} conc/s, K_m = {_g(lp.K_m)} conc, "
+            f"k_P4 = {_g(lp.k_P4)} 1/s, gamma = {_g(lp.gamma)} 1/(nm conc), ps0 = {_g(lp.ps0)} conc",
+        )
+        term(
+            "",
+            "d[PS]/dt = k_scr e^(alpha H) [PS]/(K_m + [PS]) - k_P4 e^(beta H) [PS], "
+            "C = gamma [PS] on the coat",
+        )
+        cstar = rates.C_plateau
+        text = f"C(0) = {_g(rates.C0)} 1/nm, plateau C* = {_g(cstar)} 1/nm (without feedback)"
+        if cstar != rates.C0:
+            t99 = _lip.saturation_time(rates, 0.99)
+            text += f"; 99% of the way after {_g(t99)} s ({_g(t99 / 60, 3)} min)"
+            if scene.time is not None:
+                ps_end = float(_lip.step(rates.ps0, 0.0, scene.time.duration, rates))
+                frac = (ps_end - rates.ps0) / (rates.plateau - rates.ps0)
+                text += f", {_g(100 * frac, 3)}% at the end of the run"
+        term("", text)
+        if lp.alpha == 0 and lp.beta == 0:
+            term("", "curvature feedback off (alpha = beta = 0)")
+        else:
+            term("", f"curvature feedback alpha = {_g(lp.alpha)} nm, beta = {_g(lp.beta)} nm")
+    if scene.noise is not None:
+        nz = scene.noise
+        term(
+            "noise on phi",
+            f"initial std {_g(nz.initial)}, spatio-temporal {_g(nz.amplitude)}/sqrt(s) "
+            f"(std amplitude sqrt(dt) per node and step), seed {nz.seed}",
+        )
+    if scene.time is not None:
+        t = scene.time
+        evolves = [n for n, o in (("phi", scene.linkers), ("[PS]", scene.lipids)) if o is not None]
+        lines.append(
+            f"time: {_g(t.duration)} s ({_g(t.duration / 60, 3)} min) in {t.steps} steps of "
+            f"{_g(t.step)} s; " + ("evolving " + " and ".join(evolves) if evolves
+                                    else "nothing evolves (no [linkers] or [lipids])")
+        )
+        lines.append(
+            f"  save every {t.save_every} steps, checkpoint every {t.checkpoint_every}, "
+            f"regrid every {t.regrid_every}; a failed step is halved up to {t.max_halvings} times; "
+            f"a neck narrower than {_g(t.pinch_radius)} nm ends the run (pinch-off)"
+        )
 
     lines.append("derived scales:")
     derived = [

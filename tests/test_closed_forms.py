@@ -80,11 +80,14 @@ def test_tether_radius_and_force(tension, height):
 
 
 def test_tether_force_below_overdrive_and_relaxing_to_f0():
-    """A force 1.2 f0 exceeds the holding force at every tube length, so under
-    force control it would keep pulling (no static tether above f0 on a
-    tension reservoir); the holding force overshoots f0 at h ~ 1000 nm (the
-    Derenyi barrier, here at about 8-10 R0 because the foot is tall) and then
-    relaxes to f0: closer at 3000 nm than at 1000 nm."""
+    """A force 1.2 f0 exceeds the holding force at every tube length tested, so
+    under force control it would keep pulling (no static tether above f0 on a
+    tension reservoir).  The holding force overshoots f0 past the barrier
+    (Derenyi et al. 2002) -- here near h ~ 800-900 nm, somewhat beyond where
+    the far-field response z = F ln(R_patch/xi) / (2 pi lambda) reaches f0
+    (~630 nm) -- and then
+    relaxes to f0 in a damped oscillation (0.99 f0 at 1200 nm): closer at
+    1500 and 3000 nm than at 1000 nm."""
     f0 = analytic.tether_force(KAPPA, LAM)
     forces = {}
     for h in (1000.0, 1500.0, 3000.0):
@@ -264,18 +267,28 @@ def test_tether_force_extension_barrier():
 
 
 @pytest.mark.slow
-def test_tether_radius_converges_with_nodes():
-    """The tube radius and force error fall with refinement (200 -> 800 nodes)."""
+def test_tether_converges_with_nodes():
+    """Refinement study, 200 -> 1600 nodes at h = 3000 nm: the energy converges
+    at second order (successive differences fall ~4x per doubling) and the
+    radius and force converge to within 0.1% / 0.2% of R0 / f0.  The force's
+    limit is ~0.1% above f0 on this finite patch (it was 0.4% on a 4x smaller
+    one): a finite-patch effect, not a discretisation error."""
     r0 = analytic.tether_radius(KAPPA, LAM)
     f0 = analytic.tether_force(KAPPA, LAM)
     h = 3000.0
-    errs_r, errs_f = [], []
-    for n in (200, 400, 800):
+    energy, force, radius = [], [], []
+    for n in (200, 400, 800, 1600):
         eq = solve(scene(nodes=n, pole={"height": h}))
-        assert pole_held(eq, h, 1e-5)
+        assert pole_held(eq, h, 1e-6)
+        assert eq.scaled_gradient <= eq.scene.solver.gtol
         p = eq.profile
         tube = (p.z > 0.4 * h) & (p.z < 0.6 * h)
-        errs_r.append(abs(np.mean(p.r[tube]) / r0 - 1.0))
-        errs_f.append(abs(eq.pole_force / f0 - 1.0))
-    assert errs_f[-1] < errs_f[0] / 4, errs_f
-    assert errs_r[-1] < 2e-3, errs_r
+        energy.append(eq.energy["total"])
+        force.append(eq.pole_force)
+        radius.append(float(np.mean(p.r[tube])))
+    d = np.abs(np.diff(energy))
+    orders = np.log2(d[:-1] / d[1:])
+    assert np.all(orders >= 1.7), f"orders of the energy {orders}, differences {d}"
+    assert abs(force[-1] - force[-2]) < abs(force[1] - force[0])
+    assert abs(force[-1] / f0 - 1.0) < 2e-3, force
+    assert abs(radius[-1] / r0 - 1.0) < 1e-3, radius

@@ -12,7 +12,7 @@ import pytest
 from autograd import grad
 from autograd.test_util import check_grads
 
-from energymin import model
+from energymin import fields, model
 from energymin.fields import CoatStep, MaterialField, UniformField
 from energymin.minimize import check_gradient
 from energymin.problem import Problem
@@ -67,6 +67,13 @@ def terms_for(name, dt, x):
         return {"bending": bending.term(KAPPA)}
     if name == "bending+coat":
         return {"bending": bending.term(KAPPA, coat_straddling(dt, x))}
+    if name == "bending+scaled-coat":
+        if getattr(fields, "ScaledCoat", None) is None:
+            pytest.skip("no ScaledCoat in this version")
+        step = coat_straddling(dt, x)
+        f = random_material_field(3)
+        g = MaterialField(f.a, 0.015 * f.values)  # C from 0.003 to 0.015 1/nm
+        return {"bending": bending.term(KAPPA, fields.ScaledCoat(CoatStep(1.0, step.area, step.width), g))}
     if name == "tension":
         return {"tension": tension.term(0.01)}
     if name == "pressure":
@@ -82,7 +89,7 @@ def terms_for(name, dt, x):
     raise KeyError(name)
 
 
-TERMS = ["bending", "bending+coat", "tension", "pressure", "force", "pole", "linkers-uniform", "linkers-field"]
+TERMS = ["bending", "bending+coat", "bending+scaled-coat", "tension", "pressure", "force", "pole", "linkers-uniform", "linkers-field"]
 SHAPES = {"smooth": smooth_angles, "pole-flat": touching_pole, "near-vertical": near_vertical}
 # Finite-difference step, rad.  Near the vertical the first node sits at
 # r ~ 1e-3 l0, the energy varies on an angle scale of 1e-3 rad, and the
@@ -155,6 +162,27 @@ def test_bending_with_coat_gradient_at_flat_patch():
     assert np.all(np.isfinite(g))
     assert np.max(np.abs(g)) > 1.0
     assert np.max(np.abs(g - fd)) <= 1e-6 * np.max(np.abs(fd))
+
+
+@pytest.mark.parametrize("shape", list(SHAPES))
+def test_linker_field_on_own_nodes_gradient(shape):
+    """The solver tabulates phi on the current nodes' area coordinates, so every
+    node sits exactly on a table point.  The field is C^1 there but its second
+    derivative jumps, so a central difference has an O(step) error (large
+    near the vertical, where the first table interval is ~3 nm^2); Richardson
+    extrapolation 2 D(s/2) - D(s) removes it and must match autograd."""
+    dt = dist(seed=6)
+    x = SHAPES[shape](seed=6)
+    p = Problem(dt, AREA).profile(x)
+    values = np.random.default_rng(6).uniform(0.3, 1.0, p.a_node.size)
+    phi = MaterialField(np.asarray(p.a_node), values)
+    prob = Problem(dt, AREA, {"linkers": linkers.term(0.1, 4e-4, phi)}, KAPPA)
+    g = grad(prob.energy)(x)
+    assert np.all(np.isfinite(g))
+    s = STEP.get(shape, 1e-6)
+    fd = 2.0 * fd_gradient(prob.energy, x, s / 2) - fd_gradient(prob.energy, x, s)
+    err = np.max(np.abs(g - fd)) / np.max(np.abs(fd))
+    assert err <= 1e-6, f"linkers on own nodes, {shape}: max relative error {err:.2e}"
 
 
 def full_scene(load):

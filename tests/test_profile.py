@@ -346,5 +346,32 @@ def test_material_field_linear_exact_and_constant_beyond():
     np.testing.assert_array_equal(field.at(above), values[-1])
 
 
+def test_material_field_monotone_and_smooth():
+    """A bound fraction must stay within its data (no overshoot: PCHIP) and the
+    field must be C^1 in a, table points included (L-BFGS needs no kinks)."""
+    from autograd import elementwise_grad
+
+    rng = np.random.default_rng(5)
+    grid = np.cumsum(rng.uniform(0.5, 2.0, 20)) * 1e3
+    values = np.clip(np.cumsum(rng.uniform(-0.1, 0.15, 20)) + 0.2, 0.0, 1.0)
+    field = MaterialField(grid, values)
+    a = np.linspace(grid[0], grid[-1], 5001)
+    v = field.at(a)
+    assert np.all(v >= values.min() - 1e-15) and np.all(v <= values.max() + 1e-15)
+    # monotone data stay monotone
+    inc = MaterialField(grid, np.sort(values))
+    assert np.all(np.diff(inc.at(a)) >= -1e-15)
+    # C^1 at interior table points: one-sided difference quotients agree
+    dfield = elementwise_grad(field.at)
+    eps = 1e-6 * np.min(np.diff(grid))
+    for g in grid[1:-1]:
+        left = (field.at(np.array([g])) - field.at(np.array([g - eps])))[0] / eps
+        right = (field.at(np.array([g + eps])) - field.at(np.array([g])))[0] / eps
+        exact = dfield(np.array([g]))[0]
+        scale = np.max(np.abs(np.diff(values) / np.diff(grid)))
+        assert abs(left - right) <= 1e-4 * scale
+        assert abs(exact - 0.5 * (left + right)) <= 1e-4 * scale
+
+
 def test_uniform_field():
     np.testing.assert_array_equal(UniformField(0.7).at(np.linspace(0, 1e6, 7)), 0.7)

@@ -27,6 +27,10 @@ from energymin.scene import (
 from energymin.units import KBT
 
 MEMBRANE = "[membrane]\nkappa = 370.26\n"
+TIME = "[time]\nduration = 960.0\nstep = 1.0\n"
+COAT = "[curvature]\narea = 50265\n"
+LINKERS = "[linkers]\nstiffness = 0.05\n"
+KIN = MEMBRANE + TIME + COAT  # a scene [lipids] may be added to
 
 # (id, TOML text, expected err.key)
 BAD_SCENES = [
@@ -93,6 +97,40 @@ BAD_SCENES = [
     ("mesh-not-table", MEMBRANE.replace("[membrane]\n", "mesh = 200\n[membrane]\n"), "mesh"),
     ("missing-membrane", "[mesh]\nnodes = 200\n", "membrane"),
     ("name-not-string", "name = 5\n" + MEMBRANE, "name"),
+    # kinetics tables
+    ("time-without-duration", MEMBRANE + "[time]\nstep = 1.0\n", "time.duration"),
+    ("time-step-and-steps", MEMBRANE + "[time]\nduration = 960\nstep = 1.0\nsteps = 960\n", "time.step"),
+    ("time-neither-step", MEMBRANE + "[time]\nduration = 960\n", "time.step"),
+    ("time-step-longer-than-run", MEMBRANE + "[time]\nduration = 60\nstep = 120\n", "time.step"),
+    ("time-steps-zero", MEMBRANE + "[time]\nduration = 960\nsteps = 0\n", "time.steps"),
+    ("time-steps-float", MEMBRANE + "[time]\nduration = 960\nsteps = 96.0\n", "time.steps"),
+    ("time-duration-zero", MEMBRANE + "[time]\nduration = 0\nstep = 1.0\n", "time.duration"),
+    ("time-step-negative", MEMBRANE + "[time]\nduration = 960\nstep = -1.0\n", "time.step"),
+    ("time-halvings-too-many", MEMBRANE + TIME + "max_halvings = 13\n", "time.max_halvings"),
+    ("time-save-every-zero", MEMBRANE + TIME + "save_every = 0\n", "time.save_every"),
+    ("time-pinch-zero", MEMBRANE + TIME + "pinch_radius = 0\n", "time.pinch_radius"),
+    ("time-unknown-key", MEMBRANE + TIME + "dt = 1.0\n", "time.dt"),
+    ("lipids-without-time", MEMBRANE + COAT + "[lipids]\n", "time"),
+    ("lipids-without-curvature", MEMBRANE + TIME + "[lipids]\n", "curvature"),
+    (
+        "lipids-with-curvature-value",
+        MEMBRANE + TIME + "[curvature]\nvalue = 0.016\narea = 50265\n[lipids]\n",
+        "curvature.value",
+    ),
+    ("curvature-without-value", MEMBRANE + COAT, "curvature.value"),
+    ("lipids-preset-medium", KIN + '[lipids]\npreset = "medium"\n', "lipids.preset"),
+    ("lipids-k_P4-zero", KIN + "[lipids]\nk_P4 = 0\n", "lipids.k_P4"),
+    ("lipids-k_scr-negative", KIN + "[lipids]\nk_scr = -0.01\n", "lipids.k_scr"),
+    ("lipids-gamma-string", KIN + '[lipids]\ngamma = "0.0026"\n', "lipids.gamma"),
+    ("lipids-alpha-nan", KIN + "[lipids]\nalpha = nan\n", "lipids.alpha"),
+    ("lipids-custom-incomplete", KIN + '[lipids]\npreset = "custom"\nk_scr = 0.04\n', "lipids.K_m"),
+    ("lipids-custom-empty", KIN + '[lipids]\npreset = "custom"\n', "lipids.k_scr"),
+    ("noise-without-linkers", MEMBRANE + TIME + "[noise]\namplitude = 0.01\n", "linkers"),
+    ("noise-without-time", MEMBRANE + LINKERS + "[noise]\namplitude = 0.01\n", "time"),
+    ("noise-amplitude-negative", MEMBRANE + TIME + LINKERS + "[noise]\namplitude = -1\n", "noise.amplitude"),
+    ("noise-initial-negative", MEMBRANE + TIME + LINKERS + "[noise]\ninitial = -0.1\n", "noise.initial"),
+    ("noise-seed-float", MEMBRANE + TIME + LINKERS + "[noise]\nseed = 1.5\n", "noise.seed"),
+    ("noise-seed-negative", MEMBRANE + TIME + LINKERS + "[noise]\nseed = -1\n", "noise.seed"),
     ("toml-syntax-error", "[membrane\nkappa = 370.26\n", None),
     ("toml-duplicate-key", "[membrane]\nkappa = 370.26\nkappa = 1.0\n", None),
 ]
@@ -205,6 +243,56 @@ history = 30
 """
 
 
+KINETICS = """\
+name = "ps_bud"
+[membrane]
+kappa_kBT = 90
+[curvature]
+area = 50265
+[linkers]
+stiffness = 0.05
+zeta = 0.1
+phi = 0.9
+[time]
+duration = 960
+step = 7.0
+[lipids]
+preset = "slow"
+k_P4 = 0.001
+alpha = 50.0
+[noise]
+initial = 0.05
+amplitude = 0.002
+seed = 3
+"""
+
+CUSTOM = """\
+[membrane]
+kappa = 370.26
+[curvature]
+area = 30000
+edge_width = 1000
+[time]
+duration = 600
+steps = 60
+save_every = 5
+checkpoint_every = 7
+max_halvings = 0
+regrid_every = 3
+pinch_radius = 5
+[lipids]
+preset = "custom"
+k_scr = 0.05
+K_m = 2.0
+k_P4 = 0.01
+gamma = 0.002
+ps0 = 1.5
+beta = -20
+"""
+
+LINKER_KINETICS = MEMBRANE + "[linkers]\nstiffness = 0.1\n[time]\nduration = 100\nsteps = 1\n"
+
+
 def test_kappa_kBT_converted(tmp_path):
     path = tmp_path / "tether.toml"
     path.write_text(TETHER)
@@ -252,7 +340,7 @@ def test_negative_force_and_pressure_allowed():
     assert s.force.value == -5.0 and s.pressure.value == -1e-5
 
 
-@pytest.mark.parametrize("text", [TETHER, FULL, MEMBRANE])
+@pytest.mark.parametrize("text", [TETHER, FULL, MEMBRANE, KINETICS, CUSTOM, LINKER_KINETICS])
 def test_round_trip(tmp_path, text):
     path = tmp_path / "rt.toml"
     path.write_text(text)
@@ -376,3 +464,131 @@ def test_docs_cover_schema():
         assert f"[{tname}]" in doc, tname
         for spec in tspec.keys:
             assert re.search(rf"`{spec.name}`", doc), f"{tname}.{spec.name}"
+
+
+# --------------------------------------------------------------------------
+# kinetics tables
+
+
+def test_time_normalised_from_step():
+    from energymin.scene import Time
+
+    s = scene_from_dict({"membrane": {"kappa": 370}, "time": {"duration": 960, "step": 7.0}})
+    t = s.time
+    assert isinstance(t, Time)
+    assert t.steps == 137 and isinstance(t.steps, int)  # round(960 / 7)
+    assert t.step == 960 / 137
+    assert t.steps * t.step == pytest.approx(960, rel=1e-15)
+    assert t.save_every == 137 // 50
+    assert (t.checkpoint_every, t.max_halvings, t.regrid_every, t.pinch_radius) == (10, 5, 10, 3.0)
+    d = scene_to_dict(s)
+    assert "steps" not in d["time"] and d["time"]["step"] == t.step
+    assert scene_from_dict(d) == s
+
+
+def test_time_normalised_from_steps():
+    s = scene_from_dict({"membrane": {"kappa": 370}, "time": {"duration": 960, "steps": 20}})
+    assert s.time.steps == 20 and s.time.step == 48.0
+    assert s.time.save_every == 1  # max(1, 20 // 50)
+    s = scene_from_dict({"membrane": {"kappa": 370}, "time": {"duration": 960, "step": 960}})
+    assert s.time.steps == 1 and s.time.step == 960.0
+
+
+def test_time_with_changes_step_and_steps():
+    s = scene_from_dict({"membrane": {"kappa": 370}, "time": {"duration": 960, "step": 1.0}})
+    assert s.time.save_every == 19
+    s2 = with_changes(s, {"time.steps": 100})
+    assert s2.time.steps == 100 and s2.time.step == 9.6
+    assert s2.time.save_every == 2  # a defaulted save_every follows steps
+    s3 = with_changes(s, {"time.duration": 1920})
+    assert s3.time.steps == 1920 and s3.time.step == 1.0
+    s4 = with_changes(s2, {"time.step": 2.0})
+    assert s4.time.steps == 480
+
+
+def test_lipids_preset_defaults_and_override():
+    from energymin.kinetics.lipids import PRESETS
+    from energymin.scene import Lipids
+
+    base = {"membrane": {"kappa": 370}, "curvature": {"area": 50265}, "time": {"duration": 960, "step": 5}}
+    s = scene_from_dict({**base, "lipids": {}})
+    assert s.curvature.value is None
+    assert s.lipids == Lipids(preset="wt", **PRESETS["wt"], alpha=0.0, beta=0.0)
+    assert s.lipids == Lipids()  # the dataclass defaults are the wt preset
+    s = scene_from_dict({**base, "lipids": {"preset": "fast", "k_P4": 0.03}})
+    assert s.lipids.k_P4 == 0.03 and s.lipids.k_scr == PRESETS["fast"]["k_scr"]
+    # changing the preset moves the defaulted rates along, not the overridden one
+    s2 = with_changes(s, {"lipids.preset": "slow"})
+    assert s2.lipids.k_scr == PRESETS["slow"]["k_scr"] and s2.lipids.k_P4 == 0.03
+    s3 = with_changes(s, {"lipids": None, "time": None, "curvature.value": 0.016})
+    assert s3.lipids is None and s3.curvature.value == 0.016
+
+
+def test_custom_lipids_need_all_rates():
+    base = {"membrane": {"kappa": 370}, "curvature": {"area": 50265}, "time": {"duration": 960, "step": 5}}
+    rates = {"k_scr": 0.05, "K_m": 2.0, "k_P4": 0.01, "gamma": 0.002, "ps0": 1.5}
+    s = scene_from_dict({**base, "lipids": {"preset": "custom", **rates}})
+    assert s.lipids.K_m == 2.0
+    for key in rates:
+        partial = {k: v for k, v in rates.items() if k != key}
+        with pytest.raises(SceneError) as info:
+            scene_from_dict({**base, "lipids": {"preset": "custom", **partial}})
+        assert info.value.key == f"lipids.{key}"
+        assert "custom" in str(info.value)
+
+
+def test_lipids_curvature_value_message():
+    d = {
+        "membrane": {"kappa": 370}, "curvature": {"value": 0.016, "area": 50265},
+        "time": {"duration": 960, "step": 5}, "lipids": {},
+    }
+    with pytest.raises(SceneError) as info:
+        scene_from_dict(d)
+    assert info.value.key == "curvature.value"
+    assert "gamma" in info.value.allowed and "[lipids]" in str(info.value)
+
+
+def test_missing_curvature_value_without_lipids_message():
+    with pytest.raises(SceneError) as info:
+        scene_from_dict({"membrane": {"kappa": 370}, "curvature": {"area": 50265}})
+    assert info.value.key == "curvature.value"
+    assert "missing" in str(info.value)
+    assert info.value.allowed == "a number with |value| <= 1 (1/nm)"
+
+
+def test_noise_defaults():
+    from energymin.scene import Noise
+
+    s = scene_from_dict(
+        {"membrane": {"kappa": 370}, "linkers": {"stiffness": 0.1},
+         "time": {"duration": 60, "step": 1}, "noise": {}}
+    )
+    assert s.noise == Noise(initial=0.0, amplitude=0.0, seed=0)
+    assert isinstance(s.noise.seed, int)
+
+
+def test_describe_kinetics():
+    s = scene_from_dict(_toml(KINETICS))
+    text = describe(s)
+    low = text.lower()
+    for word in ("ps kinetics", 'preset "slow"', "k_p4 = 0.001 1/s", "alpha = 50 nm",
+                 "960 s (16 min)", "137 steps", "noise on phi", "seed 3",
+                 "bell kinetics from initial uniform phi = 0.9", "c = gamma [ps]"):
+        assert word in low, word
+    assert "fixed uniform phi" not in low
+    s = scene_from_dict(
+        {"membrane": {"kappa": 370}, "curvature": {"area": 50265},
+         "time": {"duration": 960, "step": 5}, "lipids": {}}
+    )
+    low = describe(s).lower()
+    assert 'preset "wt"' in low and "feedback off" in low
+    assert "99% of the way after 915 s (15.3 min)" in low
+    assert "192 steps of 5 s" in low
+
+
+def _toml(text):
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python < 3.11
+        import tomli as tomllib
+    return tomllib.loads(text)

@@ -33,13 +33,13 @@ def energy(profile, kappa, coat=None):
     profile : Profile
     kappa : float
         Bending modulus, pN nm (seed convention).
-    coat : CoatStep or None
+    coat : CoatStep, ScaledCoat or None
         Spontaneous curvature on the material coordinate.
     """
     H = profile.H
     e = np.sum(H**2 * profile.cell_area)
     if coat is not None:
-        int_c, int_c2 = coat.integrals(cell_bounds(profile))
+        int_c, int_c2 = coat.integrals(cell_bounds(profile), profile.a_node)
         e = e - 2.0 * np.sum(H * int_c) + np.sum(int_c2)
     return kappa * e
 

@@ -1,0 +1,485 @@
+"""Quasi-static kinetics: the time loop.
+
+Time enters through the kinetics only.  Each step of length dt
+
+1. advances the bound-linker fraction phi (Bell's law, the exact solution at
+   fixed height, :func:`energymin.kinetics.linkers.step`) and the outer-leaflet
+   [PS] (the exact solution at fixed mean curvature,
+   :func:`energymin.kinetics.lipids.step`), adds the spatio-temporal noise,
+   all on a fixed *material grid* of area coordinates, using the shape at the
+   start of the step (first-order operator splitting);
+2. brings the membrane back to mechanical equilibrium at those fields,
+   warm-started from the previous shape (:func:`energymin.equilibrium.solve`
+   without its coarse stages);
+3. records a row of the time series and looks for events: the first
+   overhang (psi past the vertical: the microparticle criterion) and
+   pinch-off (a neck narrower than ``time.pinch_radius`` or a profile that
+   touches itself), which ends the run.
+
+A step whose minimisation does not converge is redone as two half steps,
+recursively up to ``time.max_halvings`` times; the row reports how many
+substeps it took.  A step that still fails stops the run (exit code 1).
+
+The run's state is checkpointed every ``time.checkpoint_every`` steps into
+the work folder ``OUTDIR.partial`` (atomically: a checkpoint is complete or
+absent); ``resume=True`` continues from the last one.  The restored state is
+exactly the state the uninterrupted run had, so the resumed time series is
+the same.  On completion the output folder is written (as for static runs)
+and the work folder removed.
+"""
+
+import json
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy
+
+from . import __version__, grid, io, mesh, model
+from .equilibrium import neck_radius, solve
+from .fields import CoatStep, MaterialField, ScaledCoat
+from .kinetics import lipids as ps_kinetics
+from .kinetics import linkers as linker_kinetics
+from .kinetics import noise as noise_model
+from .scene import scene_to_dict
+
+__all__ = ["State", "Run", "simulate", "material_grid", "self_touching", "CHECKPOINT"]
+
+CHECKPOINT = "checkpoint.npz"
+SHAPE_COLUMNS = ("s", "r", "z", "psi", "H", "C", "phi")
+TIMESERIES = (
+    "step", "t", "pole_height", "z_max", "phi_pole", "C_pole", "energy", "overhang",
+    "neck_radius", "iterations", "substeps", "converged",
+)
+
+
+def material_grid(scene, n):
+    """Area coordinates at which the kinetic fields are carried, (m,) nm^2.
+
+    Uniform in the flat radius sqrt(a) over the patch (4 n points) and, with
+    a coat, denser over twice the coat radius (2 n points), so that the
+    coat and the region where linkers let go are well sampled.
+    """
+    area = scene.membrane.area
+    pts = [area * numpy.linspace(0.0, 1.0, 4 * n + 1) ** 2]
+    if scene.curvature is not None:
+        reach = min(4.0 * scene.curvature.area, area)
+        pts.append(reach * numpy.linspace(0.0, 1.0, 2 * n + 1) ** 2)
+    return numpy.unique(numpy.concatenate(pts))
+
+
+def self_touching(r, z, gap):
+    """True where two far-apart parts of the profile come within ``gap``.
+
+    "Far apart" is more than 2 pi gap of arclength: a smooth turn of radius
+    gap brings its ends no closer than 2 gap, so only a real contact of two
+    parts of the membrane (a closing neck) counts.  Distances from every
+    node to every segment, vectorised (O(n^2) memory).
+    """
+    p = numpy.stack([r, z], axis=1)
+    s = numpy.concatenate([[0.0], numpy.cumsum(numpy.hypot(numpy.diff(r), numpy.diff(z)))])
+    a, b = p[:-1], p[1:]
+    ab = b - a
+    L2 = numpy.maximum(numpy.sum(ab * ab, axis=1), 1e-300)
+    d = p[:, None, :] - a[None, :, :]
+    t = numpy.clip(numpy.sum(d * ab[None], axis=2) / L2[None], 0.0, 1.0)
+    closest = a[None] + t[..., None] * ab[None]
+    dist = numpy.linalg.norm(p[:, None, :] - closest, axis=2)
+    s_seg = s[:-1][None, :] + t * numpy.sqrt(L2)[None, :]
+    near = numpy.abs(s[:, None] - s_seg) <= 2.0 * numpy.pi * gap
+    dist = numpy.where(near, numpy.inf, dist)
+    return bool(numpy.min(dist) < gap)
+
+
+@dataclass
+class State:
+    """Everything the loop needs to continue: what a checkpoint holds."""
+
+    step: int
+    t: float
+    x: numpy.ndarray
+    dt_grid: numpy.ndarray
+    multiplier: float
+    a_material: numpy.ndarray
+    phi: object  # (m,) or None
+    ps: object  # (m,) or None
+    rng_state: object
+    rows: list = field(default_factory=list)
+    shapes: list = field(default_factory=list)  # dicts with "t" and SHAPE_COLUMNS
+    events: dict = field(default_factory=dict)
+
+
+@dataclass
+class Run:
+    """A finished (or stopped) kinetics run."""
+
+    scene: object
+    state: State
+    final: object  # Equilibrium at the end
+    stop_reason: str
+    ok: bool
+    wall_time_s: float
+
+
+def _coat(scene, a_material, ps):
+    if scene.lipids is None:
+        return None
+    c = scene.curvature
+    g = MaterialField(a_material, scene.lipids.gamma * ps)
+    return ScaledCoat(CoatStep(1.0, c.area, c.edge_width), g)
+
+
+def _phi_field(a_material, phi):
+    return None if phi is None else MaterialField(a_material, phi)
+
+
+def _equilibrate(scene, state, phi, ps, x0=None, dt0=None):
+    return solve(
+        scene,
+        x0=x0,
+        dt0=dt0,
+        phi=_phi_field(state.a_material, phi),
+        coat=_coat(scene, state.a_material, ps),
+        multiplier=state.multiplier if scene.pole is not None else None,
+        adapt=x0 is None,
+    )
+
+
+def _kinetics(scene, state, eq, phi, ps, dt, rng):
+    """Advance phi and [PS] over dt at the shape ``eq``; returns new arrays."""
+    p = eq.profile
+    a = state.a_material
+    new_phi, new_ps = phi, ps
+    if phi is not None:
+        lk = scene.linkers
+        z = numpy.interp(a, p.a_node, p.z)
+        new_phi = linker_kinetics.step(phi, z, dt, lk.stiffness, lk.bond_length, lk.k_on, lk.zeta)
+        if scene.noise is not None:
+            new_phi = noise_model.perturb(new_phi, scene.noise.amplitude, dt, rng)
+    if ps is not None:
+        H = numpy.interp(a, p.a_node, p.H)
+        new_ps = ps_kinetics.step(ps, H, dt, ps_kinetics.params(scene.lipids))
+    return new_phi, new_ps
+
+
+def _row(step, t, eq, substeps):
+    return {
+        "step": step,
+        "t": t,
+        "pole_height": eq.pole_height,
+        "z_max": eq.z_max,
+        "phi_pole": None if eq.phi is None else float(eq.phi[0]),
+        "C_pole": float(eq.C[0]),
+        "energy": eq.energy["total"],
+        "overhang": eq.overhang,
+        "neck_radius": eq.neck_radius,
+        "iterations": eq.iterations,
+        "substeps": substeps,
+        "converged": eq.converged,
+    }
+
+
+def _shape(t, eq):
+    p = eq.profile
+    phi = eq.phi if eq.phi is not None else numpy.full(p.r.shape, numpy.nan)
+    cols = {"s": p.s, "r": p.r, "z": p.z, "psi": p.psi_node, "H": p.H, "C": eq.C, "phi": phi}
+    return {"t": t, **{k: numpy.asarray(v, float) for k, v in cols.items()}}
+
+
+def _advance(scene, state, eq, phi, ps, dt, rng, depth):
+    """One step of length dt from equilibrium ``eq``; halves on failure.
+
+    Returns (eq, phi, ps, substeps, ok).
+    """
+    rng_before = rng.bit_generator.state
+    new_phi, new_ps = _kinetics(scene, state, eq, phi, ps, dt, rng)
+    trial = _equilibrate(scene, state, new_phi, new_ps, x0=eq.x, dt0=eq.problem.dt)
+    if trial.converged or depth >= scene.time.max_halvings:
+        return trial, new_phi, new_ps, 1, trial.converged
+    rng.bit_generator.state = rng_before
+    half = 0.5 * dt
+    eq1, phi1, ps1, n1, ok1 = _advance(scene, state, eq, phi, ps, half, rng, depth + 1)
+    if not ok1:
+        return eq1, phi1, ps1, n1, False
+    eq2, phi2, ps2, n2, ok2 = _advance(scene, state, eq1, phi1, ps1, half, rng, depth + 1)
+    return eq2, phi2, ps2, n1 + n2, ok2
+
+
+def _regrid(scene, eq):
+    """The warm start carried to an adapted node distribution."""
+    p = eq.profile
+    dt_new = grid.adapted(p.s, p.c1, eq.x.size)
+    return grid.resample_angles(eq.problem.dt, eq.x, dt_new), dt_new
+
+
+def _save_checkpoint(work, state):
+    arrays = {
+        "step": numpy.array(state.step),
+        "t": numpy.array(state.t),
+        "x": state.x,
+        "dt_grid": state.dt_grid,
+        "multiplier": numpy.array(state.multiplier),
+        "a_material": state.a_material,
+        "meta": numpy.array(
+            json.dumps(
+                {
+                    "rng_state": state.rng_state,
+                    "rows": state.rows,
+                    "events": state.events,
+                    "shape_times": [s["t"] for s in state.shapes],
+                    "has_phi": state.phi is not None,
+                    "has_ps": state.ps is not None,
+                    "version": __version__,
+                },
+                default=_json_default,
+            )
+        ),
+    }
+    if state.phi is not None:
+        arrays["phi"] = state.phi
+    if state.ps is not None:
+        arrays["ps"] = state.ps
+    for k, shape in enumerate(state.shapes):
+        for col in SHAPE_COLUMNS:
+            arrays[f"shape{k}_{col}"] = shape[col]
+    tmp = work / (CHECKPOINT + ".tmp.npz")
+    numpy.savez(tmp, **arrays)
+    os.replace(tmp, work / CHECKPOINT)
+
+
+def _json_default(obj):
+    if isinstance(obj, (numpy.integer,)):
+        return int(obj)
+    if isinstance(obj, (numpy.floating,)):
+        return float(obj)
+    if isinstance(obj, numpy.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (numpy.bool_,)):
+        return bool(obj)
+    raise TypeError(type(obj))
+
+
+def _load_checkpoint(work):
+    with numpy.load(work / CHECKPOINT) as f:
+        meta = json.loads(str(f["meta"]))
+        shapes = []
+        for k, t in enumerate(meta["shape_times"]):
+            shapes.append({"t": t, **{col: f[f"shape{k}_{col}"] for col in SHAPE_COLUMNS}})
+        return State(
+            step=int(f["step"]),
+            t=float(f["t"]),
+            x=f["x"],
+            dt_grid=f["dt_grid"],
+            multiplier=float(f["multiplier"]),
+            a_material=f["a_material"],
+            phi=f["phi"] if meta["has_phi"] else None,
+            ps=f["ps"] if meta["has_ps"] else None,
+            rng_state=meta["rng_state"],
+            rows=meta["rows"],
+            shapes=shapes,
+            events=meta["events"],
+        )
+
+
+class _Progress:
+    """A one-line progress display on stderr (only on a terminal)."""
+
+    def __init__(self, total, enabled):
+        self.total = total
+        self.enabled = enabled and sys.stderr.isatty()
+        self.start = time.perf_counter()
+
+    def update(self, state, row):
+        if not self.enabled:
+            return
+        k = state.step
+        frac = k / self.total
+        bar = "#" * int(30 * frac)
+        phi = "" if row["phi_pole"] is None else f" phi_pole {row['phi_pole']:.3f}"
+        elapsed = time.perf_counter() - self.start
+        sys.stderr.write(
+            f"\r[{bar:<30}] step {k}/{self.total} t {state.t:8.1f} s z_max {row['z_max']:8.2f} nm{phi}"
+            f" {elapsed:6.1f} s"
+        )
+        sys.stderr.flush()
+
+    def close(self):
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def _initial_state(scene):
+    n = scene.mesh.nodes - 1
+    a_mat = material_grid(scene, n)
+    seed = scene.noise.seed if scene.noise is not None else 0
+    rng = numpy.random.default_rng(seed)
+    phi = None
+    if scene.linkers is not None:
+        lk = scene.linkers
+        phi0 = lk.phi if lk.phi is not None else 1.0 / (1.0 + lk.zeta)
+        phi = numpy.full(a_mat.shape, float(phi0))
+        if scene.noise is not None:
+            phi = noise_model.initial(phi, scene.noise.initial, rng)
+    ps = None
+    if scene.lipids is not None:
+        ps = numpy.full(a_mat.shape, float(ps_kinetics.params(scene.lipids).ps0))
+    state = State(
+        step=0, t=0.0, x=numpy.zeros(n), dt_grid=grid.uniform(n), multiplier=0.0,
+        a_material=a_mat, phi=phi, ps=ps, rng_state=rng.bit_generator.state,
+    )
+    eq = _equilibrate(scene, state, phi, ps)
+    state.x, state.dt_grid = eq.x, eq.problem.dt
+    state.multiplier = eq.pole_force or 0.0
+    return state, eq
+
+
+def simulate(scene, workdir, resume=False, progress=True, on_step=None):
+    """Run the kinetics of a scene with a ``[time]`` table.
+
+    Parameters
+    ----------
+    scene : Scene
+    workdir : path
+        Folder for checkpoints (created; the caller removes it when done).
+    resume : bool
+        Continue from the checkpoint in ``workdir`` if there is one.
+    progress : bool
+        Show a progress line on a terminal.
+    on_step : callable, optional
+        Called as ``on_step(state, row)`` after every step (tests use it).
+
+    Returns
+    -------
+    Run
+    """
+    t_start = time.perf_counter()
+    work = Path(workdir)
+    work.mkdir(parents=True, exist_ok=True)
+    tm = scene.time
+    if resume and (work / CHECKPOINT).exists():
+        state = _load_checkpoint(work)
+        eq = _equilibrate(scene, state, state.phi, state.ps, x0=state.x, dt0=state.dt_grid)
+    else:
+        state, eq = _initial_state(scene)
+        state.rows.append(_row(0, 0.0, eq, 0))
+        state.shapes.append(_shape(0.0, eq))
+        _save_checkpoint(work, state)
+    rng = numpy.random.default_rng()
+    rng.bit_generator.state = state.rng_state
+    stop_reason = "completed"
+    ok = True
+    bar = _Progress(tm.steps, progress)
+    while state.step < tm.steps:
+        if state.step > 0 and state.step % tm.regrid_every == 0 and scene.mesh.distribution == "adaptive":
+            x, dt_grid = _regrid(scene, eq)
+            eq = _equilibrate(scene, state, state.phi, state.ps, x0=x, dt0=dt_grid)
+        eq, phi, ps, substeps, converged = _advance(scene, state, eq, state.phi, state.ps, tm.step, rng, 0)
+        state.step += 1
+        state.t = tm.step * state.step
+        state.phi, state.ps = phi, ps
+        state.x, state.dt_grid = eq.x, eq.problem.dt
+        state.multiplier = eq.pole_force or 0.0
+        state.rng_state = rng.bit_generator.state
+        row = _row(state.step, state.t, eq, substeps)
+        state.rows.append(row)
+        if eq.overhang and "first_overhang_t" not in state.events:
+            state.events["first_overhang_t"] = state.t
+            state.shapes.append(_shape(state.t, eq))
+        elif state.step % tm.save_every == 0 or state.step == tm.steps:
+            state.shapes.append(_shape(state.t, eq))
+        neck = eq.neck_radius
+        if not converged:
+            stop_reason = f"minimisation failed at t = {state.t:g} s after {tm.max_halvings} halvings"
+            ok = False
+        elif neck is not None and neck < tm.pinch_radius:
+            stop_reason = f"pinch-off: neck radius {neck:.3g} nm < {tm.pinch_radius:g} nm"
+        elif self_touching(eq.profile.r, eq.profile.z, tm.pinch_radius):
+            stop_reason = "pinch-off: the profile touches itself"
+        if stop_reason != "completed":
+            state.events["stop_t"] = state.t
+            if not any(s["t"] == state.t for s in state.shapes):
+                state.shapes.append(_shape(state.t, eq))
+        if on_step is not None:
+            on_step(state, row)
+        bar.update(state, row)
+        if stop_reason != "completed" or state.step % tm.checkpoint_every == 0 or state.step == tm.steps:
+            _save_checkpoint(work, state)
+        if stop_reason != "completed":
+            break
+    bar.close()
+    state.events["stop_reason"] = stop_reason
+    return Run(scene, state, eq, stop_reason, ok, time.perf_counter() - t_start)
+
+
+def write_kinetics_run(run, outdir, n_theta=64):
+    """Write the output folder of a kinetics run atomically; return the summary."""
+    from .run import profile_columns, summarize
+
+    eq = run.final
+    summary = summarize(eq, n_theta)
+    st = run.state
+    rows = st.rows
+    summary.update(
+        {
+            "converged": bool(run.ok and all(r["converged"] for r in rows)),
+            "kinetics": {
+                "steps": st.step,
+                "t_end": st.t,
+                "step": run.scene.time.step,
+                "iterations_total": int(sum(r["iterations"] for r in rows)),
+                "iterations_per_step_median": float(numpy.median([r["iterations"] for r in rows[1:]]))
+                if len(rows) > 1 else None,
+                "halved_steps": int(sum(1 for r in rows if r["substeps"] > 1)),
+                "wall_time_s": run.wall_time_s,
+            },
+            "events": {
+                "first_overhang_t": st.events.get("first_overhang_t"),
+                "stop_t": st.events.get("stop_t"),
+                "stop_reason": run.stop_reason,
+            },
+            "wall_time_s": run.wall_time_s,
+        }
+    )
+    summary["scene"] = scene_to_dict(run.scene)
+    with io.atomic_output_dir(outdir) as tmp:
+        io.write_json(tmp / io.SUMMARY_FILE, summary)
+        io.write_profile_csv(tmp / io.PROFILE_FILE, profile_columns(eq))
+        io.write_timeseries_csv(tmp / io.TIMESERIES_FILE, rows, list(TIMESERIES))
+        shapes = {"t": numpy.array([s["t"] for s in st.shapes])}
+        for k, s in enumerate(st.shapes):
+            for col in SHAPE_COLUMNS:
+                shapes[f"{col}_{k}"] = s[col]
+        shapes["count"] = numpy.array(len(st.shapes))
+        numpy.savez(tmp / io.RESULT_FILE, **shapes)
+        fields = {"H": eq.profile.H, "C": eq.C}
+        if eq.phi is not None:
+            fields["phi"] = eq.phi
+        mesh.write_mesh_files(tmp, eq.profile.r, eq.profile.z, fields, n_theta=n_theta, stem="shape")
+        t_oh = st.events.get("first_overhang_t")
+        if t_oh is not None:
+            s = next(s for s in st.shapes if s["t"] == t_oh)
+            f = {"H": s["H"], "C": s["C"]}
+            if eq.phi is not None:
+                f["phi"] = s["phi"]
+            mesh.write_mesh_files(tmp, s["r"], s["z"], f, n_theta=n_theta, stem="first_overhang",
+                                  formats=("ply",))
+    return summary
+
+
+def run_kinetics(scene, outdir, resume=False, progress=True):
+    """Simulate and write the output folder; the work folder is OUTDIR.partial.
+
+    Returns
+    -------
+    run : Run
+    summary : dict
+    """
+    outdir = Path(outdir)
+    work = outdir.with_name(outdir.name + ".partial")
+    run = simulate(scene, work, resume=resume, progress=progress)
+    summary = write_kinetics_run(run, outdir)
+    shutil.rmtree(work, ignore_errors=True)
+    return run, summary
