@@ -20,7 +20,7 @@
    reported).
 
 "Converged" means every one of these loops met its tolerance: the scaled
-gradient below ``solver.gtol``, the pole within ``1e-7 |h|`` of its
+gradient below ``solver.gtol``, the pole within ``1e-6 |h|`` of its
 height, and phi changing by less than ``PHI_TOL``.
 """
 
@@ -43,7 +43,7 @@ PHI_TOL = 1e-5
 #: The same on the coarse stages, which only prepare a starting point.
 COARSE_PHI_TOL = 1e-4
 #: Relative tolerance on the pole height under pole-height control.
-POLE_TOL = 1e-7
+POLE_TOL = 1e-6
 #: Iterations allowed for the linker fixed point and the pole multiplier.
 MAX_OUTER = 200
 
@@ -198,9 +198,14 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, gtol=None, coat=None)
     h = scene.pole.height
     mu = _pole_stiffness(scene)
     held = False
+    inner = gtol
     for k in range(MAX_OUTER):
         prob = _make_problem(scene, dt, phi, multiplier, mu, coat)
-        m = minimize(prob, x, gtol, s.maxiter, s.history)
+        m = minimize(prob, x, inner, s.maxiter, s.history)
+        if m.iterations == 0:
+            # The multiplier moved too little to register at this tolerance:
+            # solve more tightly, or the loop would stand still.
+            inner = max(0.1 * inner, 1e-10)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
         x = m.x

@@ -21,15 +21,6 @@ from autograd.tracer import getval
 
 __all__ = ["CoatStep", "ScaledCoat", "MaterialField", "UniformField"]
 
-_LOG2 = float(numpy.log(2.0))
-_UMAX = 30.0
-
-
-def _logcosh(u):
-    """log(cosh(u)), overflow-free."""
-    return np.logaddexp(u, -u) - _LOG2
-
-
 class CoatStep:
     """Spontaneous curvature ``C(a) = value * (1 - tanh((a - area)/width)) / 2``.
 
@@ -48,27 +39,24 @@ class CoatStep:
         self.area = float(area)
         self.width = float(width)
 
-    def _u(self, a):
-        # tanh is 1 to double precision beyond |u| = 20; clipping there keeps
-        # its derivative 1/cosh^2 from overflowing.
-        return np.clip((a - self.area) / self.width, -_UMAX, _UMAX)
-
     def _sigma(self, a):
-        return 0.5 * (1.0 - np.tanh(self._u(a)))
+        # sigma = (1 - tanh u)/2 = 1/(1 + e^(2u)), in a form that keeps its
+        # relative precision far outside the coat (where 1 - tanh u is 0).
+        return np.exp(-np.logaddexp(0.0, 2.0 * (a - self.area) / self.width))
 
     def at(self, a):
         """C at area coordinates ``a`` ((m,) nm^2) -> (m,) 1/nm."""
         return self.value * self._sigma(a)
 
     def _primitives(self, a):
-        u = (a - self.area) / self.width
-        lc = self.width * _logcosh(u)
-        t = np.tanh(self._u(a))
-        # F1 = int sigma da, F2 = int sigma^2 da, measured from the coat
-        # edge so that the values stay O(width) and differences are exact.
-        d = a - self.area
-        f1 = 0.5 * (d - lc)
-        f2 = 0.25 * (2.0 * d - 2.0 * lc - self.width * t)
+        # With sigma = 1 / (1 + e^(2u)), u = (a - area)/width:
+        #   F1 = int sigma da   = -(w/2) log(1 + e^(-2u)),
+        #   F2 = int sigma^2 da = F1 + (w/2) sigma,
+        # both -> 0 beyond the coat, so cells outside it integrate to zero
+        # without cancellation, and both are exact differences inside it.
+        w = self.width
+        f1 = -0.5 * w * np.logaddexp(0.0, -2.0 * (a - self.area) / w)
+        f2 = f1 + 0.5 * w * self._sigma(a)
         return f1, f2
 
     def integrals(self, bounds, a_node=None):

@@ -102,13 +102,6 @@ def test_tether_force_below_overdrive_and_relaxing_to_f0():
     assert abs(forces[3000.0] / f0 - 1.0) < 0.01
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="package bug: pole-height control cannot meet POLE_TOL = 1e-7 |h| at h = 1000 nm; the "
-    "inner L-BFGS stops 'already converged at the start' (gtol met) so the gap stays 3.3e-4 nm and "
-    "the multiplier loop runs all MAX_OUTER = 200 updates, then reports converged = False for a "
-    "shape that is converged to gtol and held to 3e-7 h",
-)
 def test_pole_height_control_reports_converged_at_1000nm():
     eq = tether(1000.0)
     assert pole_held(eq, 1000.0)

@@ -286,13 +286,6 @@ def test_coat_step_far_inside_is_uniform():
     np.testing.assert_allclose(ic2, C0**2 * np.array([10.0, 990.0]), rtol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="package bug: CoatStep._primitives forms F1 = (d - w logcosh(u))/2 as a difference of "
-    "two numbers of size |a - a_coat|, so far outside the coat the integrals of C >= 0 and C^2 >= 0 "
-    "come out as negative rounding noise of size ~eps |a - a_coat| C (e.g. -5.8e-13 nm on "
-    "[1e6, 1e6 + 100]) instead of ~0",
-)
 def test_coat_step_far_outside_no_cancellation_noise():
     """Beyond the coat C is ~0: its integrals must be non-negative and bounded by
     the largest value of C on the interval (C decreases), with no noise."""
