@@ -7,8 +7,9 @@ the first means a minimum, and its threshold depends on the scale of the
 energy, which spans many orders between a near-flat patch under a small
 force and a tether.  Here:
 
-* the unknowns are preconditioned by the stiffness estimate
-  (:meth:`~energymin.problem.Problem.stiffness`), y_j = psi_j sqrt(D_j);
+* the unknowns are preconditioned (:mod:`energymin.precondition`): by a
+  Gauss-Newton estimate of the Hessian where the terms provide one, by the
+  diagonal stiffness estimate otherwise;
 * the relative-reduction stop and scipy's own gradient stop are off;
 * after every iteration the scale-free measure
   :meth:`~energymin.problem.Problem.scaled_gradient` is computed and the
@@ -24,6 +25,8 @@ import numpy
 from autograd import value_and_grad
 from scipy.optimize import minimize as _scipy_minimize
 from threadpoolctl import ThreadpoolController
+
+from .precondition import Preconditioner
 
 #: scipy's L-BFGS-B calls BLAS on vectors and matrices of the size of the
 #: history; multithreaded OpenBLAS spends far longer waking its threads than
@@ -67,9 +70,9 @@ class _Objective:
     """Energy and gradient in the preconditioned unknowns, with the last
     gradient kept for the convergence test."""
 
-    def __init__(self, problem, scale):
+    def __init__(self, problem, precond):
         self.problem = problem
-        self.scale = scale  # x = y * scale
+        self.precond = precond
         self.energy_scale = problem.kappa
         self._vg = value_and_grad(problem.energy)
         self.last_x = None
@@ -84,7 +87,7 @@ class _Objective:
         return 1e6 * (1.0 + base), numpy.zeros_like(y)
 
     def __call__(self, y):
-        x = y * self.scale
+        x = self.precond.to_x(y)
         self.nfev += 1
         if not self.problem.admissible(x):
             return self._reject(y)
@@ -93,10 +96,11 @@ class _Objective:
             return self._reject(y)
         value = value / self.energy_scale
         self.last_x, self.last_grad, self.last_value = x, grad, value
-        return value, grad * self.scale / self.energy_scale
+        return value, self.precond.gradient(grad) / self.energy_scale
 
 
-def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
+def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
+             precondition="gauss-newton"):
     """Minimise ``problem.energy`` from ``x0`` with preconditioned L-BFGS.
 
     Parameters
@@ -112,6 +116,9 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
         Number of L-BFGS correction pairs kept (scipy's ``maxcor``).
     max_restarts : int
         Fresh-history restarts after a line-search failure.
+    precondition : {"gauss-newton", "diagonal"}
+        The change of variables (:class:`~energymin.precondition.Preconditioner`);
+        Gauss-Newton falls back to diagonal where it is unavailable.
 
     Returns
     -------
@@ -123,9 +130,8 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
     sg = numpy.inf
     while True:
         stiffness = problem.stiffness(x)
-        # A unit step in the scaled unknowns turns no segment by more than 1 rad.
-        scale = numpy.sqrt(numpy.min(stiffness) / stiffness)
-        objective = _Objective(problem, scale)
+        precond = Preconditioner(problem, x, precondition)
+        objective = _Objective(problem, precond)
 
         def check(intermediate_result):
             # Called by scipy after each iteration; the last evaluation is at
@@ -136,7 +142,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
                 raise StopIteration
 
         # Converged already (a warm start at the answer)?
-        objective(x / scale)
+        objective(numpy.zeros_like(x))
         if objective.last_grad is not None and (
             problem.scaled_gradient(x, objective.last_grad, stiffness) <= gtol
         ):
@@ -146,7 +152,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
         with _THREADS.limit(limits=1, user_api="blas"):
             res = _scipy_minimize(
                 objective,
-                x / scale,
+                numpy.zeros_like(x),
                 jac=True,
                 method="L-BFGS-B",
                 callback=check,
@@ -162,7 +168,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4):
         nit += int(res.nit)
         nfev += objective.nfev
         message = str(res.message)
-        x_end = res.x * scale
+        x_end = precond.to_x(res.x)
         if numpy.all(numpy.isfinite(x_end)):
             x = x_end
         value, grad = value_and_grad(problem.energy)(x)

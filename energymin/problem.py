@@ -79,7 +79,8 @@ class Problem:
         costly.  Plain numpy: not for differentiation.
         """
         x = numpy.asarray(x, float)
-        lengths = numpy.asarray(lengths_for_area(x, self.dt, self.area))
+        with numpy.errstate(invalid="ignore"):  # sqrt of a negative area: not admissible
+            lengths = numpy.asarray(lengths_for_area(x, self.dt, self.area))
         r = numpy.cumsum(lengths * numpy.cos(x))
         return bool(numpy.all(numpy.isfinite(r)) and numpy.all(r > 0.0))
 

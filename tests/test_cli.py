@@ -99,7 +99,9 @@ def test_missing_scene_exits_2(tmp_path):
 
 
 def test_not_converged_exits_1(tmp_path):
-    scene = write(tmp_path, SMALL_FORCE + "[solver]\nmaxiter = 3\n")
+    # A bud needs tens of iterations; two are not enough.
+    bud = SMALL_FORCE.replace("[force]\nvalue = 0.05", "[curvature]\nvalue = 0.013\narea = 50265.0")
+    scene = write(tmp_path, bud + "[solver]\nmaxiter = 2\n")
     out = tmp_path / "out"
     assert main(["run", str(scene), "-o", str(out), "--quiet"]) == 1
     # The run finished: its folder is written and says so.

@@ -233,7 +233,8 @@ def recomputed_scaled_gradient(eq):
 
 
 def test_converged_flag_false_when_out_of_iterations():
-    eq = solve(scene(nodes=100, force={"value": F_SMALL}, solver={"maxiter": 5}))
+    # A coat bud needs tens of iterations (a small force, linear, needs few).
+    eq = solve(scene(nodes=100, curvature={"value": 0.013, "area": 50265.0}, solver={"maxiter": 2}))
     assert eq.converged is False
     assert recomputed_scaled_gradient(eq) > eq.scene.solver.gtol
 

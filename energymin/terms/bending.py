@@ -16,6 +16,8 @@ coordinate are taken exactly (:meth:`~energymin.fields.CoatStep.integrals`):
 
 import autograd.numpy as np
 
+from . import Term
+
 __all__ = ["energy", "term", "cell_bounds"]
 
 
@@ -44,6 +46,11 @@ def energy(profile, kappa, coat=None):
     return kappa * e
 
 
+def curvature(lin, kappa):
+    """Gauss-Newton estimate 2 kappa dH^T diag(A) dH of the bending Hessian, (n, n)."""
+    return 2.0 * kappa * (lin.dH.T * lin.profile.cell_area) @ lin.dH
+
+
 def term(kappa, coat=None):
-    """Bind the parameters: a function of the profile alone."""
-    return lambda profile: energy(profile, kappa, coat)
+    """Bind the parameters: a :class:`~energymin.terms.Term` of the profile alone."""
+    return Term(lambda profile: energy(profile, kappa, coat), lambda lin: curvature(lin, kappa))

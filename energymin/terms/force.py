@@ -9,6 +9,10 @@ f converges to the force that holds the pole (positive when it pulls
 outward); see :mod:`energymin.equilibrium`.
 """
 
+import numpy
+
+from . import Term
+
 __all__ = ["energy", "term", "pole_constraint", "pole_constraint_term"]
 
 
@@ -19,7 +23,7 @@ def energy(profile, force):
 
 def term(force):
     """Bind the parameters: a function of the profile alone."""
-    return lambda profile: energy(profile, force)
+    return Term(lambda profile: energy(profile, force))
 
 
 def pole_constraint(profile, height, multiplier, stiffness):
@@ -38,6 +42,15 @@ def pole_constraint(profile, height, multiplier, stiffness):
     return -multiplier * gap + 0.5 * stiffness * gap**2
 
 
+def pole_constraint_curvature(lin, stiffness):
+    """The penalty's Gauss-Newton Hessian mu dz0^T dz0 (rank one), (n, n)."""
+    row = lin.dz[0]
+    return stiffness * numpy.outer(row, row)
+
+
 def pole_constraint_term(height, multiplier, stiffness):
-    """Bind the parameters: a function of the profile alone."""
-    return lambda profile: pole_constraint(profile, height, multiplier, stiffness)
+    """Bind the parameters: a :class:`~energymin.terms.Term` of the profile alone."""
+    return Term(
+        lambda profile: pole_constraint(profile, height, multiplier, stiffness),
+        lambda lin: pole_constraint_curvature(lin, stiffness),
+    )

@@ -8,8 +8,11 @@ material coordinate (:mod:`energymin.fields`).
 """
 
 import autograd.numpy as np
+import numpy
 
-__all__ = ["energy", "term"]
+from . import Term
+
+__all__ = ["energy", "term", "curvature"]
 
 
 def energy(profile, stiffness, density, phi):
@@ -28,6 +31,16 @@ def energy(profile, stiffness, density, phi):
     return 0.5 * density * stiffness * np.sum(phi_nodes * profile.z**2 * profile.cell_area)
 
 
+def curvature(lin, stiffness, density, phi):
+    """Gauss-Newton Hessian dz^T diag(rho k_lin phi A) dz of the springs, (n, n)."""
+    p = lin.profile
+    weight = density * stiffness * numpy.asarray(phi.at(p.a_node)) * p.cell_area
+    return lin.dz.T @ (lin.dz * weight[:, None])
+
+
 def term(stiffness, density, phi):
-    """Bind the parameters: a function of the profile alone."""
-    return lambda profile: energy(profile, stiffness, density, phi)
+    """Bind the parameters: a :class:`~energymin.terms.Term` of the profile alone."""
+    return Term(
+        lambda profile: energy(profile, stiffness, density, phi),
+        lambda lin: curvature(lin, stiffness, density, phi),
+    )

@@ -4,6 +4,8 @@
 between the membrane and the cortex plane z = 0.
 """
 
+from . import Term
+
 __all__ = ["energy", "term"]
 
 
@@ -14,4 +16,4 @@ def energy(profile, pressure):
 
 def term(pressure):
     """Bind the parameters: a function of the profile alone."""
-    return lambda profile: energy(profile, pressure)
+    return Term(lambda profile: energy(profile, pressure))

@@ -10,7 +10,11 @@ summed segment by segment (:attr:`Profile.excess_area`), which is exact for
 the polyline and avoids the cancellation of two areas of order 1e7 nm^2.
 """
 
-__all__ = ["energy", "term"]
+import numpy
+
+from . import Term
+
+__all__ = ["energy", "term", "curvature"]
 
 
 def energy(profile, tension):
@@ -18,6 +22,14 @@ def energy(profile, tension):
     return tension * profile.excess_area
 
 
+def curvature(lin, tension):
+    """Diagonal estimate of the tension Hessian: d^2/dpsi_j^2 of the segment's
+    excess area 4 pi r_mid l sin^2(psi/2), (n, n)."""
+    p = lin.profile
+    r_mid = 0.5 * (p.r[:-1] + p.r[1:])
+    return numpy.diag(tension * 2.0 * numpy.pi * r_mid * p.lengths * numpy.abs(numpy.cos(p.psi)))
+
+
 def term(tension):
-    """Bind the parameters: a function of the profile alone."""
-    return lambda profile: energy(profile, tension)
+    """Bind the parameters: a :class:`~energymin.terms.Term` of the profile alone."""
+    return Term(lambda profile: energy(profile, tension), lambda lin: curvature(lin, tension))

@@ -1,0 +1,765 @@
+"""Benchmark: wall time, iterations and error of reference problems against node count.
+
+    energymin bench [--problems tether,bleb,small_force] [--nodes 50,100,200,400,800]
+                    [--repeats 5] [--reference-nodes 1600] [--plot FILE.png]
+                    [--markdown FILE.md]
+
+Each reference problem is a function returning a :class:`~energymin.scene.Scene`
+at a given node count, plus the quantities measured on its equilibrium and
+what they are compared with:
+
+* :func:`tether` - a tether held at a pole height of 3000 nm
+  (examples/tether/tether.toml). Tube radius (:func:`tube_radius`) against
+  R0 = sqrt(kappa/(4 lambda)) and the holding force against
+  f0 = 2 pi sqrt(kappa lambda).
+* :func:`small_force` - the same membrane under a point force of 0.05 pN
+  (F/f0 = 0.004, the linear regime). Pole height against the clamped-disc
+  closed form :func:`energymin.analytic.point_force_height_disc` at the
+  solved edge radius.
+* :func:`bleb` - a pressure bleb with linkers at their steady state
+  (examples/bleb/bleb.toml). No closed form: pole height and total energy
+  against a reference solved at ``reference_nodes`` (1600 by default) with
+  a tighter solver tolerance (``reference_gtol``, 1e-8), Richardson-
+  extrapolated from N/4, N/2, N when their convergence is clean (see
+  :func:`reference_values`; the table says which).
+
+:func:`run_bench` times ``repeats`` fresh solves of the same scene
+(``time.perf_counter`` around :func:`energymin.equilibrium.solve`) and
+returns one row (a dict) per problem and node count; :func:`format_table`
+makes a markdown table of them, :func:`machine_facts` records the machine,
+and :func:`plot_bench` draws error against nodes and against time.
+Errors are relative and signed: value / reference - 1.
+"""
+
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy
+
+from . import analytic
+from .equilibrium import solve
+from .scene import scene_from_dict, with_changes
+
+__all__ = [
+    "tether",
+    "bleb",
+    "small_force",
+    "tube_radius",
+    "BenchProblem",
+    "PROBLEMS",
+    "run_bench",
+    "reference_values",
+    "machine_facts",
+    "format_header",
+    "format_table",
+    "scaling",
+    "plot_bench",
+    "report",
+    "DEFAULT_NODES",
+    "DEFAULT_REPEATS",
+    "DEFAULT_REFERENCE_NODES",
+    "DEFAULT_REFERENCE_GTOL",
+    "ROW_KEYS",
+]
+
+DEFAULT_NODES = (50, 100, 200, 400, 800)
+DEFAULT_REPEATS = 5
+DEFAULT_REFERENCE_NODES = 1600
+#: Solver tolerance of the fine reference solves (the timed runs use the
+#: scene's default, 1e-6): at 1e-6 the bleb's pole height scatters by about
+#: 1e-4 relative between 200 and 1600 nodes, as much as the discretisation.
+DEFAULT_REFERENCE_GTOL = 1e-8
+#: The accuracy the issue's target asks for (1%).
+TARGET_ERROR = 0.01
+#: Keys every row of :func:`run_bench` has.
+ROW_KEYS = (
+    "problem",
+    "nodes",
+    "repeats",
+    "median_s",
+    "min_s",
+    "times_s",
+    "cpu_median_s",
+    "iterations",
+    "evaluations",
+    "converged",
+    "scaled_gradient",
+    "message",
+    "values",
+    "reference",
+    "reference_kind",
+    "errors",
+    "stages",
+    "load_1min",
+)
+
+# ---------------------------------------------------------------------------
+# Reference problems
+# ---------------------------------------------------------------------------
+
+#: The tether membrane (examples/tether/tether.toml): about 90 kBT at 0.01 pN/nm.
+TETHER_KAPPA = 370.26
+TETHER_TENSION = 0.01
+TETHER_AREA = 4.0e7
+TETHER_HEIGHT = 3000.0
+#: The small point force, pN (F/f0 = 0.004).
+SMALL_FORCE = 0.05
+
+
+def tether(nodes=200):
+    """The tether of examples/tether/tether.toml at ``nodes`` nodes.
+
+    kappa 370.26 pN nm, tension 0.01 pN/nm, area 4e7 nm^2, pole held at
+    3000 nm. Closed forms: R0 = 96.21 nm, f0 = 12.09 pN.
+    """
+    return scene_from_dict(
+        {
+            "name": "tether",
+            "membrane": {"kappa": TETHER_KAPPA, "tension": TETHER_TENSION, "area": TETHER_AREA},
+            "mesh": {"nodes": int(nodes)},
+            "pole": {"height": TETHER_HEIGHT},
+        },
+        source="energymin.bench.tether",
+    )
+
+
+def bleb(nodes=200):
+    """The pressure bleb of examples/bleb/bleb.toml at ``nodes`` nodes.
+
+    kappa 90 kBT, tension 0.001 pN/nm, area 4e6 nm^2, pressure 5e-5 pN/nm^2,
+    linkers (k_lin 0.1 pN/nm, rho 1e-6 /nm^2, delta 0.5 nm, zeta 0.01) at
+    their steady state.
+    """
+    return scene_from_dict(
+        {
+            "name": "bleb",
+            "membrane": {"kappa_kBT": 90.0, "tension": 0.001, "area": 4.0e6},
+            "mesh": {"nodes": int(nodes)},
+            "pressure": {"value": 5.0e-5},
+            "linkers": {"stiffness": 0.1, "density": 1.0e-6, "bond_length": 0.5, "zeta": 0.01},
+        },
+        source="energymin.bench.bleb",
+    )
+
+
+def small_force(nodes=200):
+    """A point force of 0.05 pN on the tether membrane, no linkers.
+
+    kappa 370.26 pN nm, tension 0.01 pN/nm, area 4e7 nm^2 (flat radius
+    3568 nm, 26 bending-tension lengths). F/f0 = 0.004: linear response.
+    """
+    return scene_from_dict(
+        {
+            "name": "small_force",
+            "membrane": {"kappa": TETHER_KAPPA, "tension": TETHER_TENSION, "area": TETHER_AREA},
+            "mesh": {"nodes": int(nodes)},
+            "force": {"value": SMALL_FORCE},
+        },
+        source="energymin.bench.small_force",
+    )
+
+
+def tube_radius(eq):
+    """Median radius of the straight part of a tether, nm.
+
+    The straight part is where the node tangent is within 0.01 rad of
+    vertical (|psi + pi/2| < 0.01); it excludes the bulge below the cap and
+    the neck above the base, both of which decay over a few tube radii.
+    The same definition as examples/tether/tether.py. NaN when no node is
+    that straight.
+    """
+    p = eq.profile
+    straight = numpy.abs(numpy.asarray(p.psi_node) + 0.5 * numpy.pi) < 0.01
+    if not numpy.any(straight):
+        return float("nan")
+    return float(numpy.median(numpy.asarray(p.r)[straight]))
+
+
+def _tether_measure(eq):
+    return {"tube_radius": tube_radius(eq), "pole_force": float(eq.pole_force)}
+
+
+def _tether_exact(scene, eq):
+    m = scene.membrane
+    return {
+        "tube_radius": float(analytic.tether_radius(m.kappa, m.tension)),
+        "pole_force": float(analytic.tether_force(m.kappa, m.tension)),
+    }
+
+
+def _small_force_measure(eq):
+    return {"pole_height": eq.pole_height}
+
+
+def _small_force_exact(scene, eq):
+    m = scene.membrane
+    r_edge = float(eq.profile.r[-1])
+    return {"pole_height": analytic.point_force_height_disc(scene.force.value, m.kappa, m.tension, r_edge)}
+
+
+def _bleb_measure(eq):
+    return {"pole_height": eq.pole_height, "energy": float(eq.energy["total"])}
+
+
+@dataclass(frozen=True)
+class BenchProblem:
+    """A reference problem: its scene, what is measured and against what.
+
+    Attributes
+    ----------
+    name : str
+    scene : callable
+        ``scene(nodes) -> Scene``.
+    measure : callable
+        ``measure(eq) -> dict`` of the measured quantities.
+    exact : callable or None
+        ``exact(scene, eq) -> dict`` of closed-form values with the same
+        keys; None: the reference is a fine solution (:func:`reference_values`).
+    labels : dict
+        Quantity -> "label (unit)" for the table.
+    reference_kind : str
+        How the reference is obtained, for the table (closed-form problems).
+    """
+
+    name: str
+    scene: object
+    measure: object
+    exact: object = None
+    labels: dict = field(default_factory=dict)
+    reference_kind: str = ""
+
+
+PROBLEMS = {
+    "tether": BenchProblem(
+        "tether",
+        tether,
+        _tether_measure,
+        _tether_exact,
+        {"tube_radius": "tube radius (nm)", "pole_force": "pole force (pN)"},
+        "closed form: R0 = sqrt(kappa/(4 lambda)), f0 = 2 pi sqrt(kappa lambda)",
+    ),
+    "bleb": BenchProblem(
+        "bleb",
+        bleb,
+        _bleb_measure,
+        None,
+        {"pole_height": "pole height (nm)", "energy": "total energy (pN nm)"},
+    ),
+    "small_force": BenchProblem(
+        "small_force",
+        small_force,
+        _small_force_measure,
+        _small_force_exact,
+        {"pole_height": "pole height (nm)"},
+        "closed form: linear clamped disc (analytic.point_force_height_disc) at the solved edge radius",
+    ),
+}
+
+
+def _problem(p):
+    if isinstance(p, BenchProblem):
+        return p
+    try:
+        return PROBLEMS[p]
+    except KeyError:
+        raise ValueError(f"unknown bench problem {p!r}; known: {', '.join(PROBLEMS)}") from None
+
+
+# ---------------------------------------------------------------------------
+# Running
+# ---------------------------------------------------------------------------
+
+
+def _stderr(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _load1():
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:  # pragma: no cover
+        return float("nan")
+
+
+def _timed_solves(problem, nodes, repeats):
+    scene = problem.scene(nodes)
+    times, cpu, eqs = [], [], []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        t0 = time.perf_counter()
+        eq = solve(scene)
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+        eqs.append(eq)
+    return scene, times, cpu, eqs
+
+
+def reference_values(values_by_nodes, finest):
+    """Reference values of a problem without a closed form.
+
+    Parameters
+    ----------
+    values_by_nodes : dict
+        nodes -> dict of quantity values; must hold ``finest`` and may hold
+        ``finest // 2`` and ``finest // 4``.
+    finest : int
+
+    Returns
+    -------
+    reference, kinds : dict, dict
+        Per quantity: the reference value and how it was obtained. With the
+        three levels N/4, N/2, N present and *clean* convergence (the two
+        differences of one sign, shrinking by a factor 2 to 32, i.e. an
+        observed order p = log2(d1/d2) in [1, 5]), the Richardson value
+        q_N + d2 / (2^p - 1); otherwise the N-node value itself.
+    """
+    fine = values_by_nodes[finest]
+    levels = [finest // 4, finest // 2, finest]
+    ref, kinds = {}, {}
+    for q, v in fine.items():
+        ref[q], kinds[q] = v, f"{finest}-node solution"
+        if all(n in values_by_nodes for n in levels):
+            a, b, c = (values_by_nodes[n][q] for n in levels)
+            d1, d2 = b - a, c - b
+            if d2 != 0 and d1 * d2 > 0 and 2.0 <= d1 / d2 <= 32.0:
+                p = math.log2(d1 / d2)
+                ref[q] = c + d2 / (2.0**p - 1.0)
+                kinds[q] = f"Richardson from {levels[0]}/{levels[1]}/{levels[2]} nodes (observed order {p:.2f})"
+            else:
+                kinds[q] += (
+                    f" (convergence not clean: differences {d1:+.3g}, {d2:+.3g} "
+                    f"from {levels[0]}->{levels[1]}->{levels[2]} nodes; no extrapolation)"
+                )
+    return ref, kinds
+
+
+def run_bench(
+    problems=("tether", "bleb", "small_force"),
+    nodes=DEFAULT_NODES,
+    repeats=DEFAULT_REPEATS,
+    reference_nodes=DEFAULT_REFERENCE_NODES,
+    progress=_stderr,
+    reference_gtol=DEFAULT_REFERENCE_GTOL,
+):
+    """Time the reference problems at each node count.
+
+    Parameters
+    ----------
+    problems : sequence of str or BenchProblem
+        Names in :data:`PROBLEMS` (or problems).
+    nodes : sequence of int
+    repeats : int
+        Fresh solves of the same scene per node count (no warm start).
+    reference_nodes : int
+        Node count N of the fine reference of problems without a closed
+        form; N/4 and N/2 are solved too, for the Richardson check
+        (:func:`reference_values`). Each once, not in the rows' times.
+    reference_gtol : float or None
+        ``solver.gtol`` of the reference solves (None: the scene's own).
+    progress : callable or None
+        Called with one line per solve batch (default: stderr).
+
+    Returns
+    -------
+    list of dict
+        One row per problem and node count, keys :data:`ROW_KEYS`:
+        ``median_s``, ``min_s`` and ``times_s`` the wall times, s, and
+        ``cpu_median_s`` the median process CPU time (less sensitive to
+        other load on the machine);
+        ``iterations``, ``evaluations`` (L-BFGS, all stages and loops, of
+        the last repeat; ``iterations_varied`` is added if they differed);
+        ``converged`` true only if every repeat converged; ``values``,
+        ``reference`` and ``errors`` (value / reference - 1) per quantity;
+        ``reference_kind`` per quantity; ``reference_info`` (for fine
+        references) the reference solve's nodes, time and convergence;
+        ``stages`` the coarse-to-fine stages of the last repeat;
+        ``load_1min`` the 1-minute load average before the batch.
+    """
+    say = progress or (lambda msg: None)
+    repeats = int(repeats)
+    if repeats < 1:
+        raise ValueError("repeats must be >= 1")
+    nodes = [int(n) for n in nodes]
+    rows = []
+    for prob in (_problem(p) for p in problems):
+        values_by_nodes = {}
+        prob_rows = []
+        for n in nodes:
+            load = _load1()
+            scene, times, cpu, eqs = _timed_solves(prob, n, repeats)
+            eq = eqs[-1]
+            values = prob.measure(eq)
+            values_by_nodes[n] = values
+            row = {
+                "problem": prob.name,
+                "nodes": n,
+                "repeats": repeats,
+                "median_s": float(statistics.median(times)),
+                "min_s": float(min(times)),
+                "times_s": [float(t) for t in times],
+                "cpu_median_s": float(statistics.median(cpu)),
+                "iterations": int(eq.iterations),
+                "evaluations": int(eq.evaluations),
+                "converged": all(e.converged for e in eqs),
+                "scaled_gradient": float(eq.scaled_gradient),
+                "message": eq.message,
+                "stages": [dict(st) for st in eq.stages],
+                "load_1min": load,
+                "values": values,
+            }
+            its = sorted({e.iterations for e in eqs})
+            if len(its) > 1:
+                row["iterations_varied"] = its
+            if prob.exact is not None:
+                row["reference"] = prob.exact(scene, eq)
+                row["reference_kind"] = {q: prob.reference_kind for q in values}
+            prob_rows.append(row)
+            say(
+                f"bench {prob.name:12s} {n:5d} nodes: median {row['median_s']:.3f} s "
+                f"(min {row['min_s']:.3f}), {row['iterations']} iterations, "
+                f"converged {row['converged']}"
+            )
+        if prob.exact is None:
+            info, ref_values = [], {}
+            for n in (reference_nodes // 4, reference_nodes // 2, reference_nodes):
+                scene = prob.scene(n)
+                if reference_gtol is not None:
+                    scene = with_changes(scene, {"solver.gtol": reference_gtol})
+                say(f"bench {prob.name:12s} {n:5d} nodes: reference solve (gtol {scene.solver.gtol:g})")
+                t0 = time.perf_counter()
+                eq = solve(scene)
+                wall = time.perf_counter() - t0
+                ref_values[n] = prob.measure(eq)
+                info.append(
+                    {
+                        "nodes": n,
+                        "gtol": scene.solver.gtol,
+                        "wall_time_s": wall,
+                        "iterations": int(eq.iterations),
+                        "converged": bool(eq.converged),
+                        "values": ref_values[n],
+                    }
+                )
+                if not eq.converged:
+                    say(f"bench {prob.name}: reference at {n} nodes did NOT converge: {eq.message}")
+            ref, kinds = reference_values(ref_values, reference_nodes)
+            if reference_gtol is not None:
+                kinds = {q: k + f", solver.gtol {reference_gtol:g}" for q, k in kinds.items()}
+            for row in prob_rows:
+                row["reference"] = dict(ref)
+                row["reference_kind"] = dict(kinds)
+                row["reference_info"] = info
+        for row in prob_rows:
+            row["errors"] = {
+                q: (v / row["reference"][q] - 1.0 if row["reference"][q] != 0 else float("nan"))
+                for q, v in row["values"].items()
+            }
+        rows.extend(prob_rows)
+    return rows
+
+
+# ---------------------------------------------------------------------------
+# Machine facts
+# ---------------------------------------------------------------------------
+
+
+def _cpu_model():
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _blas():
+    try:
+        cfg = numpy.show_config(mode="dicts")
+        deps = cfg.get("Build Dependencies", {})
+        out = []
+        for key in ("blas", "lapack"):
+            d = deps.get(key, {})
+            if d:
+                out.append(f"{key}: {d.get('name', '?')} {d.get('version', '')}".strip())
+        return "; ".join(out) or "unknown"
+    except Exception:
+        return "unknown"
+
+
+def _threadpools():
+    try:
+        import threadpoolctl
+    except ImportError:
+        return "threadpoolctl not installed"
+    info = threadpoolctl.threadpool_info()
+    return "; ".join(
+        f"{d.get('internal_api', '?')} {d.get('version', '')} ({d.get('num_threads', '?')} threads)" for d in info
+    ) or "no thread pools"
+
+
+def _code_state():
+    """git HEAD, the package files that differ from it, and a hash of the package sources."""
+    import hashlib
+    import subprocess
+
+    pkg = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for f in sorted(pkg.rglob("*.py")):
+        digest.update(f.relative_to(pkg).as_posix().encode())
+        digest.update(f.read_bytes())
+    text = f"sources sha256 {digest.hexdigest()[:12]}"
+    try:
+        def git(*a):
+            return subprocess.run(
+                ["git", *a], cwd=pkg, capture_output=True, text=True, timeout=10, check=True
+            ).stdout
+
+        head = git("rev-parse", "--short", "HEAD").strip()
+        dirty = [line[3:] for line in git("status", "--porcelain", "--", ".").splitlines() if line.strip()]
+        text = f"git {head}" + (f", uncommitted: {', '.join(dirty)}" if dirty else ", clean") + "; " + text
+    except Exception:
+        pass
+    return text
+
+
+def machine_facts():
+    """What the timings depend on: CPUs, load, library versions, thread settings.
+
+    Returns
+    -------
+    dict of str -> str
+    """
+    import autograd
+    import scipy
+
+    try:
+        affinity = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        affinity = os.cpu_count()
+    try:
+        from importlib.metadata import version
+
+        autograd_version = version("autograd")
+    except Exception:  # pragma: no cover
+        autograd_version = getattr(autograd, "__version__", "?")
+    try:
+        load = "%.2f, %.2f, %.2f" % os.getloadavg()
+    except OSError:  # pragma: no cover
+        load = "?"
+    env = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    from . import __version__
+
+    return {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "energymin": f"{__version__} ({_code_state()})",
+        "cpu": _cpu_model(),
+        "cpus (nproc)": f"{affinity} usable of {os.cpu_count()}",
+        "load average (1, 5, 15 min) at start": load,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "autograd": autograd_version,
+        "BLAS": _blas(),
+        "thread pools": _threadpools(),
+        "environment": ", ".join(f"{k}={os.environ[k]}" for k in env if k in os.environ) or "none of " + ", ".join(env),
+    }
+
+
+def format_header(facts, command=None):
+    """Markdown bullet list of the machine facts (and the command)."""
+    lines = []
+    if command:
+        lines += ["Command:", "", f"    {command}", ""]
+    lines += [f"- {k}: {v}" for k, v in facts.items()]
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------
+# Tables, scaling, plot
+# ---------------------------------------------------------------------------
+
+
+def _fit_exponent(x, y):
+    x, y = numpy.asarray(x, float), numpy.asarray(y, float)
+    ok = (x > 0) & (y > 0)
+    if ok.sum() < 2:
+        return float("nan")
+    return float(numpy.polyfit(numpy.log(x[ok]), numpy.log(y[ok]), 1)[0])
+
+
+def scaling(rows):
+    """Per problem, the exponents a of median time ~ N^a and iterations ~ N^b.
+
+    Also ``cpu_exponent``, the same for the median CPU time.
+
+    Least-squares fit in log-log over all node counts of the rows.
+
+    Returns
+    -------
+    dict
+        problem -> {"time_exponent": a, "iteration_exponent": b}.
+    """
+    out = {}
+    for name in dict.fromkeys(r["problem"] for r in rows):
+        rs = [r for r in rows if r["problem"] == name]
+        n = [r["nodes"] for r in rs]
+        out[name] = {
+            "time_exponent": _fit_exponent(n, [r["median_s"] for r in rs]),
+            "cpu_exponent": _fit_exponent(n, [r["cpu_median_s"] for r in rs]),
+            "iteration_exponent": _fit_exponent(n, [r["iterations"] for r in rs]),
+        }
+    return out
+
+
+def _label(name, q):
+    prob = PROBLEMS.get(name)
+    if prob is not None and q in prob.labels:
+        return prob.labels[q]
+    return q
+
+
+def format_table(rows, target=TARGET_ERROR):
+    """Markdown: one table per problem, one line per (problem, nodes) run.
+
+    Columns: nodes, median and min wall time, median CPU time, iterations, evaluations,
+    converged, the 1-minute load average before the batch, then each
+    quantity's value and signed relative error. Under
+    each table: the reference, the time and iteration exponents and, per
+    quantity, the first node count within ``target`` and its median time.
+    """
+    out = []
+    fits = scaling(rows)
+    for name in dict.fromkeys(r["problem"] for r in rows):
+        rs = [r for r in rows if r["problem"] == name]
+        qs = list(rs[0]["values"])
+        head = ["nodes", "median (s)", "min (s)", "CPU median (s)", "iterations", "evaluations", "converged", "load"]
+        for q in qs:
+            head += [_label(name, q), f"error {q}"]
+        out.append(f"### {name} ({rs[0]['repeats']} repeats)")
+        out.append("")
+        out.append("| " + " | ".join(head) + " |")
+        out.append("|" + "|".join("---:" for _ in head) + "|")
+        for r in rs:
+            cells = [
+                str(r["nodes"]),
+                f"{r['median_s']:.3f}",
+                f"{r['min_s']:.3f}",
+                f"{r['cpu_median_s']:.3f}",
+                str(r["iterations"]) + (" (varied)" if "iterations_varied" in r else ""),
+                str(r["evaluations"]),
+                "yes" if r["converged"] else "**NO**",
+                f"{r.get('load_1min', float('nan')):.2f}",
+            ]
+            for q in qs:
+                cells += [f"{r['values'][q]:.7g}", f"{100 * r['errors'][q]:+.3f}%"]
+            out.append("| " + " | ".join(cells) + " |")
+        out.append("")
+        ref = rs[0]["reference"]
+        kinds = rs[0]["reference_kind"]
+        for q in qs:
+            out.append(f"- reference {_label(name, q)} = {ref[q]:.8g}: {kinds[q]}")
+        for info in rs[0].get("reference_info", []):
+            vals = ", ".join(f"{k} {v:.8g}" for k, v in info["values"].items())
+            out.append(
+                f"- reference solve at {info['nodes']} nodes (gtol {info['gtol']:g}): {info['wall_time_s']:.2f} s, "
+                f"{info['iterations']} iterations, converged {'yes' if info['converged'] else '**NO**'}; {vals}"
+            )
+        f = fits[name]
+        out.append(
+            f"- fit over {rs[0]['nodes']}-{rs[-1]['nodes']} nodes: median time ~ N^{f['time_exponent']:.2f} "
+            f"(CPU ~ N^{f['cpu_exponent']:.2f}), "
+            f"iterations ~ N^{f['iteration_exponent']:.2f}"
+        )
+        for q in qs:
+            within = [r for r in rs if abs(r["errors"][q]) < target]
+            if within:
+                w = within[0]
+                out.append(
+                    f"- {_label(name, q)} within {100 * target:g}% from {w['nodes']} nodes: "
+                    f"median {w['median_s']:.3f} s (min {w['min_s']:.3f} s)"
+                )
+            else:
+                out.append(f"- {_label(name, q)}: not within {100 * target:g}% at any node count run")
+        bad = [r for r in rs if not r["converged"]]
+        for r in bad:
+            out.append(f"- **not converged at {r['nodes']} nodes**: {r['message']}")
+        out.append("")
+    return "\n".join(out)
+
+
+def plot_bench(rows, path):
+    """Log-log |error| against nodes and against median wall time, as PNG.
+
+    Drawn on a :class:`matplotlib.figure.Figure` with an Agg canvas (no
+    pyplot). Returns the path written.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
+
+    fig = Figure(figsize=(11, 4.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_n, ax_t = fig.subplots(1, 2)
+    markers = "osd^v<>"
+    k = 0
+    for name in dict.fromkeys(r["problem"] for r in rows):
+        rs = [r for r in rows if r["problem"] == name]
+        for q in rs[0]["values"]:
+            err = numpy.array([abs(r["errors"][q]) for r in rs])
+            err = numpy.where(err > 0, err, numpy.nan)
+            label = f"{name}: {q}"
+            style = dict(marker=markers[k % len(markers)], label=label)
+            ax_n.loglog([r["nodes"] for r in rs], err, **style)
+            ax_t.loglog([r["median_s"] for r in rs], err, **style)
+            k += 1
+    for ax, xlabel in ((ax_n, "nodes"), (ax_t, "median wall time (s)")):
+        ax.axhline(TARGET_ERROR, color="0.5", ls="--", lw=0.8)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("|relative error|")
+        ax.grid(True, which="both", lw=0.3)
+    ax_t.axvline(1.0, color="0.5", ls=":", lw=0.8)
+    node_counts = sorted({r["nodes"] for r in rows})
+    ax_n.set_xticks(node_counts, [str(n) for n in node_counts])
+    ax_n.xaxis.set_minor_formatter(NullFormatter())
+    ax_n.legend(fontsize="small")
+    ax_n.set_title("error against nodes")
+    ax_t.set_title("error against time (dashed: 1%, dotted: 1 s)")
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def report(
+    problems=("tether", "bleb", "small_force"),
+    nodes=DEFAULT_NODES,
+    repeats=DEFAULT_REPEATS,
+    reference_nodes=DEFAULT_REFERENCE_NODES,
+    command=None,
+    plot=None,
+    progress=_stderr,
+    reference_gtol=DEFAULT_REFERENCE_GTOL,
+):
+    """Machine facts, the runs and the tables as one markdown text.
+
+    The facts (with the load average) are recorded before the first solve;
+    the load average after the last is appended. Returns (text, rows).
+    """
+    facts = machine_facts()
+    rows = run_bench(problems, nodes, repeats, reference_nodes, progress, reference_gtol)
+    try:
+        facts["load average (1, 5, 15 min) at end"] = "%.2f, %.2f, %.2f" % os.getloadavg()
+    except OSError:  # pragma: no cover
+        pass
+    text = format_header(facts, command) + "\n" + format_table(rows)
+    if plot is not None:
+        text += f"\nPlot: {plot_bench(rows, plot)}\n"
+    return text, rows

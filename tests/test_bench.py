@@ -1,0 +1,97 @@
+"""The benchmark machinery at small node counts (no wall-clock assertions)."""
+
+import math
+
+import pytest
+
+from energymin import bench, cli
+
+NODES = (40, 60)
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return bench.run_bench(
+        ("tether", "bleb", "small_force"), nodes=NODES, repeats=1, reference_nodes=80, progress=None
+    )
+
+
+def test_rows_have_keys_and_finite_errors(rows):
+    assert [(r["problem"], r["nodes"]) for r in rows] == [
+        (p, n) for p in ("tether", "bleb", "small_force") for n in NODES
+    ]
+    for r in rows:
+        assert set(bench.ROW_KEYS) <= set(r)
+        assert r["converged"] is True, (r["problem"], r["nodes"], r["message"])
+        assert r["repeats"] == 1 and len(r["times_s"]) == 1
+        assert r["min_s"] <= r["median_s"]
+        assert r["iterations"] > 0 and r["evaluations"] >= r["iterations"]
+        assert set(r["errors"]) == set(r["values"]) == set(r["reference"]) == set(r["reference_kind"])
+        assert r["errors"] and all(math.isfinite(e) for e in r["errors"].values())
+    assert set(rows[0]["values"]) == {"tube_radius", "pole_force"}
+    bleb_row = next(r for r in rows if r["problem"] == "bleb")
+    assert set(bleb_row["values"]) == {"pole_height", "energy"}
+    assert [i["nodes"] for i in bleb_row["reference_info"]] == [20, 40, 80]
+    assert all(i["gtol"] == bench.DEFAULT_REFERENCE_GTOL for i in bleb_row["reference_info"])
+
+
+def test_tether_within_five_percent(rows):
+    for r in rows:
+        if r["problem"] == "tether":
+            assert abs(r["errors"]["tube_radius"]) < 0.05
+            assert abs(r["errors"]["pole_force"]) < 0.05
+            assert r["reference"]["tube_radius"] == pytest.approx(math.sqrt(370.26 / 0.04))
+
+
+def test_format_table_has_a_line_per_run(rows):
+    text = bench.format_table(rows)
+    lines = text.splitlines()
+    for r in rows:
+        assert sum(line.startswith(f"| {r['nodes']} |") for line in lines) == sum(
+            q["nodes"] == r["nodes"] for q in rows
+        )
+    for name in ("tether", "bleb", "small_force"):
+        assert f"### {name}" in text
+    assert "median time ~ N^" in text
+
+
+def test_plot_writes_png(rows, tmp_path):
+    path = bench.plot_bench(rows, tmp_path / "bench.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_reference_values_richardson_only_when_clean():
+    # q = 1 + 1/N^2: clean second order, extrapolates to 1.
+    vals = {n: {"q": 1.0 + 1.0 / n**2} for n in (100, 200, 400)}
+    ref, kinds = bench.reference_values(vals, 400)
+    assert ref["q"] == pytest.approx(1.0, abs=1e-12)
+    assert "Richardson" in kinds["q"]
+    # Non-monotone: the finest value, and the table says so.
+    vals = {100: {"q": 1.0}, 200: {"q": 1.1}, 400: {"q": 1.05}}
+    ref, kinds = bench.reference_values(vals, 400)
+    assert ref["q"] == 1.05 and "not clean" in kinds["q"]
+    ref, kinds = bench.reference_values({400: {"q": 2.0}}, 400)
+    assert ref["q"] == 2.0 and kinds["q"] == "400-node solution"
+
+
+def test_machine_facts_and_header():
+    facts = bench.machine_facts()
+    for key in ("cpu", "cpus (nproc)", "numpy", "scipy", "autograd", "thread pools"):
+        assert facts[key]
+    text = bench.format_header(facts, "energymin bench --repeats 1")
+    assert "energymin bench --repeats 1" in text and facts["numpy"] in text
+
+
+def test_cli_bench_rejects_bad_input(capsys):
+    assert cli.main(["bench", "--problems", "nope"]) == cli.EXIT_BAD_INPUT
+    assert cli.main(["bench", "--nodes", "10,x"]) == cli.EXIT_BAD_INPUT
+    assert "--problems from tether,bleb,small_force" in capsys.readouterr().err
+
+
+def test_cli_bench_runs(tmp_path, capsys):
+    md = tmp_path / "perf.md"
+    code = cli.main(["bench", "--problems", "small_force", "--nodes", "40", "--repeats", "1", "--markdown", str(md)])
+    assert code == cli.EXIT_OK
+    out = capsys.readouterr().out
+    assert "### small_force" in out and "energymin bench --problems small_force --nodes 40" in out
+    assert md.read_text() + "\n" == out

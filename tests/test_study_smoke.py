@@ -1,0 +1,107 @@
+"""Smoke run of benchmarks/discretisation_study.py at tiny sizes.
+
+The full study (docs/discretisation.md) takes minutes; here each of its
+functions runs on a few small grids, and the physics it measures is asserted
+at a level those grids can show: second-order geometry, a pole height that
+converges under a point force while H at the pole does not, adaptive nodes
+beating uniform ones on a bud, the preconditioner lowering the condition
+number, node coordinates being ill-conditioned.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+STUDY = Path(__file__).resolve().parents[1] / "benchmarks" / "discretisation_study.py"
+
+
+@pytest.fixture(scope="module")
+def study():
+    spec = importlib.util.spec_from_file_location("discretisation_study", STUDY)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_fit_order_and_markdown(study):
+    ns = [10, 20, 40]
+    assert study.fit_order(ns, [1.0 / n**2 for n in ns]) == pytest.approx(2.0)
+    table = study.markdown([{"a": 1.0, "b": "x"}, {"a": 2.0, "b": None}], ["a", "b"], {"a": ".1f"})
+    lines = table.splitlines()
+    assert len(lines) == 4 and lines[2] == "| 1.0 | x |" and lines[3] == "| 2.0 | - |"
+
+
+def test_sphere_catenoid_cylinder(study):
+    ns = (16, 32, 64, 128)
+    rows, orders = study.sphere_study(ns)
+    assert len(rows) == 3 * len(ns)
+    for sp in ("uniform", "graded", "smooth"):
+        assert np.isfinite(list(orders[sp].values())).all()
+        assert orders[sp]["energy_error"] >= 1.9, orders
+        assert orders[sp]["pole_H_error"] >= 1.9, orders
+    assert orders["uniform"]["max_H_error"] >= 1.9
+    # the package's graded spacing keeps a neighbour ratio up to 1.3 at its
+    # core edge: H there is only first order (the energy is not affected)
+    assert 0.8 <= orders["graded"]["max_H_error"] < 1.9
+    c_rows, c_orders = study.catenoid_study(ns)
+    assert len(c_rows) == len(ns)
+    assert c_orders["max_Hc"] >= 1.9 and c_orders["energy"] >= 3.8
+    cyl = study.cylinder_study()
+    assert cyl["energy_relative_error"] < 1e-13 and cyl["H_error"] < 1e-13
+
+
+def test_point_force_pole(study):
+    rows, orders, info = study.point_force_study(nodes=(40, 80), ref_nodes=160)
+    assert len(rows) == 4
+    assert all(np.isfinite(v) for d in orders.values() for v in d.values())
+    for dist in ("uniform", "adaptive"):
+        sub = [r for r in rows if r["distribution"] == dist]
+        assert sub[1]["z_error"] < sub[0]["z_error"]  # the pole height converges
+        assert sub[1]["H_pole"] > sub[0]["H_pole"] > 0  # H at the pole keeps growing
+        assert orders[dist]["z_error"] > 1.0
+    # near-flat response: the linear theory on the clamped disc holds to < 0.1 %
+    assert info["z_ref"] == pytest.approx(info["linear_theory"], rel=1e-3)
+
+
+def test_node_distribution_tables(study):
+    t_rows, t_orders, t_info = study.tether_study(nodes=(40, 80), ref_nodes=160)
+    assert len(t_rows) == 4 and set(t_orders) == {"uniform", "adaptive"}
+    assert all(np.isfinite(v) for d in t_orders.values() for v in d.values())
+    # within 1 % of the closed forms of an infinite tube already
+    assert t_info["R_ref"] == pytest.approx(t_info["R0"], rel=1e-2)
+    assert t_info["f_ref"] == pytest.approx(t_info["f0"], rel=1e-2)
+    b_rows, b_orders, _ = study.bud_study(nodes=(40, 80), ref_nodes=160, check_nodes=160)
+    assert len(b_rows) == 4
+    assert all(np.isfinite(v) for d in b_orders.values() for v in d.values())
+    by = {(r["distribution"], r["nodes"]): r for r in b_rows}
+    # the main justification: adaptive nodes are several times more accurate on a bud
+    assert by[("adaptive", 80)]["z_error"] < 0.5 * by[("uniform", 80)]["z_error"]
+    assert by[("adaptive", 80)]["bending_error"] < 0.5 * by[("uniform", 80)]["bending_error"]
+
+
+def test_coat_variants(study):
+    rows, orders, refs = study.coat_study(nodes=(60, 120), ref_nodes=160, widths=(None,))
+    assert len(rows) == 2 * 3 and len(refs) == 1
+    assert all(np.isfinite(v) for d in orders.values() for v in d.values())
+    by = {(r["variant"], r["nodes"]): r for r in rows}
+    # the package's cell-integrated C pays the variance of C inside each cell
+    integ = by[("integrated", 120)]
+    assert integ["variance_penalty"] > 0
+    assert by[("averaged", 120)]["total_error"] < integ["total_error"]
+    assert by[("point", 120)]["total_error"] < integ["total_error"]
+
+
+def test_conditioning_and_unknowns(study):
+    rows, spectra = study.conditioning_study(nodes=40, scenes=("point force",), distributions=("adaptive",))
+    assert len(rows) == 1 and len(spectra) == 1
+    r = rows[0]
+    assert r["lambda_min"] > 0  # a minimum
+    assert r["cond_pre"] < r["cond_raw"]
+    assert r["ok_pre"] and r["iter_pre"] <= r["iter_raw"]
+    info = study.unknowns_study(nodes=40, maxiter=100)
+    assert info["angle_converged"]
+    assert info["node_negative_eigenvalues"] > 0  # tangential sliding: not even a minimum
+    assert info["node_cond"] > 1e3 * info["angle_cond_raw"]
+    assert info["node_z_error"] > 100 * info["angle_z_error"]
