@@ -356,34 +356,60 @@ def load_shapes(outdir: str | os.PathLike) -> list[dict]:
 
 
 def plot_shape_sequence(shapes, ax=None, color_by="phi", max_shapes=8):
-    """Shapes of a kinetics run, offset side by side, coloured by phi (or C).
+    """Shapes of a kinetics run side by side (mirrored), coloured by phi (or C).
 
-    Returns the artists.
+    Each shape is cropped to the region that deforms (|z| above 10% of the
+    largest height over all shapes, with a margin) and drawn at equal
+    aspect, labelled with its time.  Returns the artists.
     """
+    from matplotlib.collections import LineCollection
+
     if ax is None:
         ax = _new_axes(figsize=(10, 4))
     pick = np.unique(np.linspace(0, len(shapes) - 1, min(max_shapes, len(shapes))).round().astype(int))
     chosen = [shapes[k] for k in pick]
-    half = max((zoom_radius(sh) or float(np.nanmax(sh["r"]))) for sh in chosen)
+    zmax = max(float(np.nanmax(np.abs(sh["z"]))) for sh in chosen) or 1.0
+    reach = 0.0
+    for sh in chosen:
+        r, z = np.asarray(sh["r"], float), np.asarray(sh["z"], float)
+        lifted = np.abs(z) > 0.1 * zmax
+        if lifted.any():
+            reach = max(reach, float(r[lifted].max()))
+    half = 1.3 * reach if reach > 0 else float(np.nanmax(shapes[0]["r"]))
+    values = np.concatenate([np.asarray(sh.get(color_by, np.full(len(sh["r"]), np.nan)), float)
+                             for sh in chosen])
+    finite = np.isfinite(values).any()
+    lo, hi = ((0.0, 1.0) if color_by == "phi" else (np.nanmin(values), np.nanmax(values))) if finite else (0, 1)
     arts = []
+    zlo, zhi = 0.0, 0.0
     for k, sh in enumerate(chosen):
-        keep = np.asarray(sh["r"]) <= half
-        prof = {c: np.asarray(v)[keep] for c, v in sh.items() if c != "t"}
-        prof["r"] = prof["r"]
-        shifted = dict(prof)
-        arts += plot_profile(shifted, ax=ax, color_by=color_by, colorbar=False)
-        # move the last drawn artists to their slot
-        offset = 2.2 * half * k
-        for art in arts[-3:]:
-            if hasattr(art, "get_segments"):
-                art.set_segments([seg + [offset, 0.0] for seg in art.get_segments()])
-            elif hasattr(art, "get_xdata"):
-                art.set_xdata(np.asarray(art.get_xdata(), float) + offset)
-        ax.text(offset, ax.get_ylim()[0], f"t = {sh['t']:g} s", ha="center", va="bottom", fontsize=8)
-    ax.relim()
-    ax.autoscale_view()
-    ax.set_xlim(-1.2 * half, 2.2 * half * (len(chosen) - 1) + 1.2 * half)
-    ax.set_aspect("equal", adjustable="datalim")
+        keep = np.asarray(sh["r"], float) <= half
+        r = np.asarray(sh["r"], float)[keep]
+        z = np.asarray(sh["z"], float)[keep]
+        offset = 2.3 * half * k
+        xs = np.concatenate([-r[::-1], r[1:]]) + offset
+        zs = np.concatenate([z[::-1], z[1:]])
+        zlo, zhi = min(zlo, zs.min()), max(zhi, zs.max())
+        if finite:
+            c = np.asarray(sh[color_by], float)[keep]
+            cs = np.concatenate([c[::-1], c[1:]])
+            pts = np.stack([xs, zs], axis=1)
+            segs = np.stack([pts[:-1], pts[1:]], axis=1)
+            lc = LineCollection(segs, cmap="viridis", linewidths=2.0)
+            lc.set_array(0.5 * (cs[:-1] + cs[1:]))
+            lc.set_clim(lo, hi)
+            ax.add_collection(lc)
+            arts.append(lc)
+        else:
+            arts.extend(ax.plot(xs, zs, "-", lw=2.0))
+        arts.append(ax.text(offset, 0.0, f"t = {sh['t']:g} s", ha="center", va="top", fontsize=8))
+    pad = 0.15 * (zhi - zlo or 1.0)
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlim(-1.15 * half, 2.3 * half * (len(chosen) - 1) + 1.15 * half)
+    ax.set_ylim(zlo - 2 * pad, zhi + pad)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("r (nm), shapes offset in time order")
+    ax.set_ylabel("z (nm)")
     return arts
 
 
@@ -416,7 +442,7 @@ def plot_kinetics(outdir, run=None, dpi=150) -> list[Path]:
     paths = [_save(fig, outdir / "timecourse.png", dpi)]
     if (outdir / _io.RESULT_FILE).exists():
         shapes = load_shapes(outdir)
-        fig = Figure(figsize=(12, 4), layout="constrained")
+        fig = Figure(figsize=(12, 3), layout="constrained")
         FigureCanvasAgg(fig)
         ax = fig.add_subplot()
         has_phi = any(np.isfinite(np.asarray(sh["phi"], float)).any() for sh in shapes)

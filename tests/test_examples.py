@@ -24,7 +24,7 @@ def load_example(name):
 
 def test_every_example_is_tested():
     scripts = sorted(p.parent.name for p in EXAMPLES.glob("*/*.py") if p.stem == p.parent.name)
-    assert scripts == sorted(["tether", "bleb", "bud"]), scripts
+    assert scripts == sorted(["tether", "bleb", "bud", "wt_bud"]), scripts
 
 
 def test_tether_example(tmp_path):
@@ -60,3 +60,16 @@ def test_bud_example(tmp_path):
 
     int_c, _ = coat_of(eq.scene).integrals(cell_bounds(eq.profile))
     assert numpy.sum(int_c) == pytest.approx(0.013 * 50265.0, rel=1e-9)
+
+
+def test_wt_bud_example(tmp_path):
+    """The documented Fig. 4 parameter set reaches an overhang within 16 min."""
+    run, summary = load_example("wt_bud").run(nodes=60, outdir=tmp_path / "out", step=40.0)
+    ev = summary["events"]
+    assert ev["first_overhang_t"] is not None and ev["first_overhang_t"] <= 960.0
+    ts = __import__("energymin.io", fromlist=["io"]).read_csv_table(tmp_path / "out" / "timeseries.csv")
+    # C at the pole follows the WT preset upward; the linkers at the pole let go.
+    assert numpy.all(numpy.diff(ts["C_pole"]) > 0)
+    assert ts["phi_pole"][-1] < ts["phi_pole"][0]
+    assert (tmp_path / "out" / "first_overhang.ply").exists()
+    assert (tmp_path / "out" / "shapes.png").stat().st_size > 5000

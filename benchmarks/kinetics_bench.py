@@ -1,0 +1,102 @@
+"""Benchmark the quasi-static kinetics on the seed's Fig. 4 WT scene.
+
+    python benchmarks/kinetics_bench.py [--repeats 3] [--cold-every 4]
+
+For examples/wt_bud/wt_bud.toml (WT PS kinetics, zeta = 0.1, k_lin = 0.05
+pN/nm, 16 min in 20 s steps, 100 nodes) and the same scene at the default
+linker density, prints a markdown table: median wall time over repeats,
+total and per-step L-BFGS iterations, and warm versus cold starts.  A cold
+start re-solves the fields of every ``cold-every``-th step from a flat
+patch (the full coarse-to-fine solve); a warm start is what the time loop
+does (the previous shape and node distribution).
+"""
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy
+
+from energymin.equilibrium import solve
+from energymin.scene import load_scene, with_changes
+from energymin.simulate import _coat, _phi_field, simulate
+
+SCENE = Path(__file__).resolve().parents[1] / "examples" / "wt_bud" / "wt_bud.toml"
+
+
+def bench(scene, repeats, cold_every):
+    walls, runs = [], []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as work:
+            t0 = time.perf_counter()
+            run = simulate(scene, work, progress=False)
+            walls.append(time.perf_counter() - t0)
+            runs.append(run)
+    run = runs[-1]
+    rows = run.state.rows
+    per_step = [r["iterations"] for r in rows[1:]]
+    # Cold starts: re-solve sampled steps from flat with the same fields.
+    # The fields are replayed by a second run that records them.
+    fields = {}
+
+    def grab(state, row):
+        if state.step % cold_every == 0:
+            fields[state.step] = (state.phi.copy() if state.phi is not None else None,
+                                  state.ps.copy() if state.ps is not None else None, row["iterations"])
+
+    with tempfile.TemporaryDirectory() as work:
+        replay = simulate(scene, work, progress=False, on_step=grab)
+    a_mat = replay.state.a_material
+    warm, cold = [], []
+    for step, (phi, ps, it_warm) in sorted(fields.items()):
+        eq = solve(scene, phi=_phi_field(a_mat, phi), coat=_coat(scene, a_mat, ps))
+        warm.append(it_warm)
+        cold.append(eq.iterations)
+    return {
+        "steps": len(rows) - 1,
+        "t_end": rows[-1]["t"],
+        "stop": run.stop_reason,
+        "overhang_t": run.state.events.get("first_overhang_t"),
+        "median_s": statistics.median(walls),
+        "walls": walls,
+        "iterations": sum(per_step),
+        "per_step_median": statistics.median(per_step),
+        "warm_mean": float(numpy.mean(warm)),
+        "cold_mean": float(numpy.mean(cold)),
+        "warm_median": float(numpy.median(warm)),
+        "cold_median": float(numpy.median(cold)),
+        "sampled": len(warm),
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--cold-every", type=int, default=4)
+    args = ap.parse_args(argv)
+    base = load_scene(SCENE)
+    cases = [
+        ("density 1e-5 /nm^2 (the example)", base),
+        ("default density 4e-4 /nm^2", with_changes(base, {"linkers.density": 4e-4})),
+    ]
+    print(f"load average before: {os.getloadavg()}", file=sys.stderr)
+    print("| scene | steps | t_end (s) | stop | first overhang (s) | median wall (s) | wall times (s) |"
+          " iterations | per step (median) | warm / cold iterations, mean | warm / cold, median |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for label, scene in cases:
+        b = bench(scene, args.repeats, args.cold_every)
+        print(f"| {label} | {b['steps']} | {b['t_end']:g} | {b['stop']} | {b['overhang_t']} | "
+              f"{b['median_s']:.2f} | {', '.join(f'{w:.2f}' for w in b['walls'])} | {b['iterations']} | "
+              f"{b['per_step_median']:g} | {b['warm_mean']:.1f} / {b['cold_mean']:.1f} "
+              f"({b['cold_mean'] / max(b['warm_mean'], 1e-9):.1f}x, {b['sampled']} steps) | "
+              f"{b['warm_median']:g} / {b['cold_median']:g} "
+              f"({b['cold_median'] / max(b['warm_median'], 1e-9):.1f}x) |", flush=True)
+    print(f"load average after: {os.getloadavg()}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
