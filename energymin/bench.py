@@ -171,8 +171,7 @@ def tube_radius(eq):
     The straight part is where the node tangent is within 0.01 rad of
     vertical (|psi + pi/2| < 0.01); it excludes the bulge below the cap and
     the neck above the base, both of which decay over a few tube radii.
-    The same definition as examples/tether/tether.py. NaN when no node is
-    that straight.
+    examples/tether/tether.py uses it too. NaN when no node is that straight.
     """
     p = eq.profile
     straight = numpy.abs(numpy.asarray(p.psi_node) + 0.5 * numpy.pi) < 0.01

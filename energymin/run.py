@@ -12,7 +12,7 @@ from . import __version__, io, mesh
 from .equilibrium import solve
 from .scene import scene_to_dict
 
-__all__ = ["summarize", "profile_columns", "write_run", "run_scene", "N_THETA"]
+__all__ = ["summarize", "profile_columns", "write_run", "write_and_plot", "run_scene", "N_THETA"]
 
 #: Angular resolution of the revolved mesh written and checked.
 N_THETA = 64
@@ -87,3 +87,12 @@ def run_scene(scene, outdir=None, progress=None):
     eq = solve(scene, progress=progress)
     summary = write_run(eq, outdir) if outdir is not None else summarize(eq)
     return eq, summary
+
+
+def write_and_plot(eq, outdir):
+    """Write the output folder of an equilibrium and draw its figures."""
+    from .plot import plot_run
+
+    summary = write_run(eq, outdir)
+    plot_run(outdir)
+    return summary

@@ -13,6 +13,7 @@ import numpy
 
 from energymin import analytic
 from energymin.equilibrium import solve
+from energymin.run import write_and_plot
 from energymin.scene import load_scene, with_changes
 from energymin.units import KBT
 
@@ -36,11 +37,7 @@ def run(nodes=None, outdir=None):
         "linker_iterations": eq.linker_iterations,
     }
     if outdir is not None:
-        from energymin.plot import plot_run
-        from energymin.run import write_run
-
-        write_run(eq, outdir)
-        plot_run(outdir)
+        write_and_plot(eq, outdir)
     return eq, report
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy
 
 from energymin.equilibrium import solve
+from energymin.run import write_and_plot
 from energymin.scene import load_scene, with_changes
 
 SCENE = Path(__file__).with_name("bud.toml")
@@ -34,11 +35,7 @@ def run(nodes=None, outdir=None):
         "bending_energy": eq.energy["bending"],
     }
     if outdir is not None:
-        from energymin.plot import plot_run
-        from energymin.run import write_run
-
-        write_run(eq, outdir)
-        plot_run(outdir)
+        write_and_plot(eq, outdir)
     return eq, report
 
 

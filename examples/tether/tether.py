@@ -9,25 +9,13 @@ and 2 pi sqrt(kappa lambda), writes the output folder and its figures.
 import argparse
 from pathlib import Path
 
-import numpy
-
 from energymin import analytic
+from energymin.bench import tube_radius
 from energymin.equilibrium import solve
+from energymin.run import write_and_plot
 from energymin.scene import load_scene, with_changes
 
 SCENE = Path(__file__).with_name("tether.toml")
-
-
-def tube_radius(eq):
-    """Median radius of the straight part of the tube, nm.
-
-    The straight part is where the tangent is within 0.01 rad of vertical;
-    it excludes the bulge below the cap and the neck above the base, both
-    of which decay over a few tube radii.
-    """
-    p = eq.profile
-    straight = numpy.abs(p.psi_node + 0.5 * numpy.pi) < 0.01
-    return float(numpy.median(p.r[straight]))
 
 
 def run(nodes=None, outdir=None):
@@ -44,11 +32,7 @@ def run(nodes=None, outdir=None):
         "pole_force_exact": float(analytic.tether_force(m.kappa, m.tension)),
     }
     if outdir is not None:
-        from energymin.plot import plot_run
-        from energymin.run import write_run
-
-        write_run(eq, outdir)
-        plot_run(outdir)
+        write_and_plot(eq, outdir)
     return eq, report
 
 
