@@ -174,6 +174,7 @@ def _row(step, t, eq, substeps):
         "phi_pole": None if eq.phi is None else float(eq.phi[0]),
         "C_pole": float(eq.C[0]),
         "energy": eq.energy["total"],
+        **{f"energy_{k}": v for k, v in eq.energy.items() if k != "total"},
         "overhang": eq.overhang,
         "neck_radius": eq.neck_radius,
         "iterations": eq.iterations,
@@ -447,7 +448,8 @@ def write_kinetics_run(run, outdir, n_theta=64):
     with io.atomic_output_dir(outdir) as tmp:
         io.write_json(tmp / io.SUMMARY_FILE, summary)
         io.write_profile_csv(tmp / io.PROFILE_FILE, profile_columns(eq))
-        io.write_timeseries_csv(tmp / io.TIMESERIES_FILE, rows, list(TIMESERIES))
+        terms = [k for k in rows[0] if k.startswith("energy_")]
+        io.write_timeseries_csv(tmp / io.TIMESERIES_FILE, rows, list(TIMESERIES) + terms)
         shapes = {"t": numpy.array([s["t"] for s in st.shapes])}
         for k, s in enumerate(st.shapes):
             for col in SHAPE_COLUMNS:
