@@ -105,3 +105,13 @@ def test_conditioning_and_unknowns(study):
     assert info["node_negative_eigenvalues"] > 0  # tangential sliding: not even a minimum
     assert info["node_cond"] > 1e3 * info["angle_cond_raw"]
     assert info["node_z_error"] > 100 * info["angle_z_error"]
+
+
+def test_tether_tension_in_a_finite_patch(study):
+    """The fixed-area patch balances the meridional stress at its clamped edge:
+    the tube's tension is lambda0 + kappa c1(S)^2 / 4, not lambda0 (a 1e7 nm^2
+    patch puts the tube 0.5 % inside R0)."""
+    (row,) = study.edge_stress_study(areas=(1.0e7,), nodes=120, height=6000.0)
+    assert row["R_spread"] < 1e-2  # a clean cylinder in the middle of the tether
+    assert row["R_over_R0_m1"] < -3e-3 and row["F_over_f0_m1"] > 3e-3
+    assert row["sigma_over_lambda0_m1"] == pytest.approx(row["edge_stress_over_lambda0"], rel=0.15)

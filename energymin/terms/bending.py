@@ -8,10 +8,17 @@ left out: for a patch of fixed topology with psi = 0 at its edge and
 uniform kbar it is a constant (Gauss-Bonnet).
 
 H is constant on each node's dual cell.  Where there is a coat, C varies
-inside a cell; the integrals of C and C^2 over the cell's range of the area
-coordinate are taken exactly (:meth:`~energymin.fields.CoatStep.integrals`):
+inside a cell; it enters through its exact average over the cell's range of
+the area coordinate, Cbar_i = (int_i C da) / A_i
+(:meth:`~energymin.fields.CoatStep.integrals`):
 
-    E_b = kappa * sum_i (H_i^2 A_i - 2 H_i int_i C da + int_i C^2 da).
+    E_b = kappa * sum_i A_i (H_i - Cbar_i)^2.
+
+The coat area is then exact however the edge falls between nodes.  Integrating
+(H - C)^2 exactly instead would add kappa sum_i A_i Var_i(C), the variance of
+C inside each cell, which a cell-constant H cannot follow: measured on a
+coat bud it was the dominant error (order 1.4 instead of 1.9, 40 times the
+energy error at 800 nodes; docs/discretisation.md, section 4).
 """
 
 import autograd.numpy as np
@@ -39,11 +46,11 @@ def energy(profile, kappa, coat=None):
         Spontaneous curvature on the material coordinate.
     """
     H = profile.H
-    e = np.sum(H**2 * profile.cell_area)
-    if coat is not None:
-        int_c, int_c2 = coat.integrals(cell_bounds(profile), profile.a_node)
-        e = e - 2.0 * np.sum(H * int_c) + np.sum(int_c2)
-    return kappa * e
+    if coat is None:
+        return kappa * np.sum(H**2 * profile.cell_area)
+    int_c, _ = coat.integrals(cell_bounds(profile), profile.a_node)
+    c_bar = int_c / profile.cell_area
+    return kappa * np.sum((H - c_bar) ** 2 * profile.cell_area)
 
 
 def curvature(lin, kappa):

@@ -5,7 +5,8 @@ The patch edge is held by a lipid reservoir at tension ``lambda0``:
     E_t = lambda0 (A - pi r_edge^2),
 
 the work to draw the excess area A - pi r_edge^2 in from the reservoir
-(the boundary-value problem's lambda(S) = lambda0).  The excess area is
+(the boundary-value problem's lambda(S) = lambda0 where the edge is flat;
+see docs/model.md for the correction kappa c1(S)^2/4 of a bent edge).  The excess area is
 summed segment by segment (:attr:`Profile.excess_area`), which is exact for
 the polyline and avoids the cancellation of two areas of order 1e7 nm^2.
 """
