@@ -17,11 +17,13 @@ Sections (``--sections``):
    point-force equilibrium against the node count;
 3. node distribution: a tether under pole-height control and a coat bud,
    solved on uniform and adaptive distributions;
-4. the coat edge: the package's cell-integrated spontaneous curvature
-   against point sampling C at the nodes (and a cell-averaged variant);
-5. conditioning: the exact Hessian at the solution, raw and with the
-   diagonal preconditioner of :mod:`energymin.minimize`, and L-BFGS
-   iterations with and without it;
+4. the coat edge: the package's cell-averaged spontaneous curvature
+   against point sampling C at the nodes and against integrating (H - C)^2
+   exactly over each cell (the form the package used before cc8fb32);
+5. conditioning: the exact Hessian at the solution, raw, with the diagonal
+   and with the Gauss-Newton preconditioner (:mod:`energymin.precondition`),
+   L-BFGS iterations with each, and the iterations of the package's
+   minimiser with either preconditioner on four scenes;
 6. the unknowns: segment angles against node coordinates (r_i, z_i).
 7. solver tolerance against discretisation error.
 
@@ -751,6 +753,55 @@ def conditioning_study(nodes=200, scenes=("tether", "point force"), distribution
     return rows, spectra
 
 
+def confined_force_scene(nodes, distribution="adaptive", gtol=GTOL, force=0.1):
+    """The 0.1 pN point force of :func:`force_scene` on a patch confined by linkers
+    (k_lin 0.1 pN/nm, default density 4e-4 /nm^2, phi held at 0.5: a uniform
+    confinement k = 2e-5 pN/nm^3, length (kappa/k)^(1/4) = 65 nm)."""
+    return scene_from_dict(
+        {
+            "name": "confined_force",
+            "membrane": {"kappa_kBT": 90.0, "tension": 0.001, "area": 4.0e7},
+            "mesh": {"nodes": int(nodes), "distribution": distribution},
+            "force": {"value": force},
+            "linkers": {"stiffness": 0.1, "phi": 0.5},
+            "solver": {"gtol": gtol},
+        }
+    )
+
+
+def preconditioner_study(nodes=200, runs=(("tether", GTOL), ("tether", TETHER_GTOL), ("point force", GTOL),
+                                         ("bud", GTOL), ("confined force", GTOL))):
+    """Iterations of the package's minimiser (:func:`energymin.minimize.minimize`,
+    restarts included) to ``gtol`` with the diagonal and the Gauss-Newton
+    preconditioner, from the same start: the package's starting guess on the
+    final distribution of an adaptive solve, for the final problem of that
+    solve (for the tether: the converged pole multiplier and the penalty).
+    ``runs``: (scene, gtol) pairs; the tether's scaled gradient stalls near
+    2e-8 through rounding, so it is also run to 1e-7.
+    """
+    fns = {"tether": tether_scene, "point force": force_scene, "bud": bud_scene,
+           "confined force": confined_force_scene}
+    solve_gtol = {"tether": TETHER_GTOL_REF}
+    rows = []
+    for name, gtol in runs:
+        eq = solved(fns[name], nodes, "adaptive", solve_gtol.get(name, GTOL_REF))
+        prob = eq.problem
+        x0 = _start(eq)
+        row = {"scene": name, "n": prob.n, "gtol": gtol}
+        for kind, key in (("diagonal", "diag"), ("gauss-newton", "gn")):
+            m = minimize(prob, x0, gtol, precondition=kind)
+            row[f"iter_{key}"] = m.iterations
+            row[f"restarts_{key}"] = m.restarts
+            row[f"ok_{key}"] = m.converged
+            row[f"sg_{key}"] = m.scaled_gradient
+            row[f"dE_{key}"] = (m.energy - float(prob.energy(eq.x))) / abs(float(prob.energy(eq.x)))
+        row["kind_gn"] = Preconditioner(prob, x0, "gauss-newton").kind
+        rows.append(row)
+        progress(f"preconditioner {name} gtol {gtol:g}: diagonal {row['iter_diag']} ({row['ok_diag']}), "
+                 f"gauss-newton {row['iter_gn']} ({row['ok_gn']})")
+    return rows
+
+
 # =========================================================================== 6. the unknowns
 
 
@@ -1150,7 +1201,7 @@ def main(argv=None):
         progress("section 4: coat edge")
         widths = (None, 50265.0 / 200.0)
         co_rows, co_orders, co_refs = coat_study(S["coat_nodes"], S["coat_ref"], widths)
-        out("\n## 4. Coat edge: integrated (package) vs point-sampled vs cell-averaged C\n")
+        out("\n## 4. Coat edge: cell-averaged C (package) vs point-sampled C vs exactly integrated (H - C)^2\n")
         out(markdown(co_rows, ["edge_width", "variant", "nodes", "z_pole", "z_error", "bending", "total", "total_error", "edge_cell_area", "variance_penalty", "iterations", "converged"],
                      {"edge_width": ".4g", "z_pole": ".4f", "z_error": ".2e", "bending": ".4f", "total": ".5f", "total_error": ".2e",
                       "edge_cell_area": ".0f", "variance_penalty": ".4f"}))
@@ -1170,6 +1221,11 @@ def main(argv=None):
                                "cond_gn", "gtol", "iter_raw", "ok_raw", "sg_raw", "iter_pre", "ok_pre", "sg_pre", "iter_gn", "ok_gn", "sg_gn"],
                      {"lambda_min": ".3g", "cond_raw": ".3g", "cond_pre": ".3g", "D_over_diag_min": ".2f", "D_over_diag_max": ".2f",
                       "cond_gn": ".3g", "gtol": ".0e", "sg_pre": ".1e", "sg_raw": ".1e", "sg_gn": ".1e"}))
+        pc_rows = preconditioner_study(S["cond_nodes"])
+        out("\n### minimize(problem, x0, gtol, precondition=...) from the package's start (adaptive)\n")
+        out(markdown(pc_rows, ["scene", "n", "gtol", "iter_diag", "restarts_diag", "ok_diag", "sg_diag", "dE_diag",
+                               "kind_gn", "iter_gn", "restarts_gn", "ok_gn", "sg_gn", "dE_gn"],
+                     {"gtol": ".0e", "sg_diag": ".1e", "sg_gn": ".1e", "dE_diag": ".1e", "dE_gn": ".1e"}))
 
     if 6 in sections:
         progress("section 6: unknowns")
