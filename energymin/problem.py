@@ -65,12 +65,6 @@ class Problem:
         parts["total"] = float(sum(parts.values()))
         return parts
 
-    def with_terms(self, **changes):
-        """A copy with some terms replaced (or added)."""
-        terms = dict(self.terms)
-        terms.update(changes)
-        return Problem(self.dt, self.area, terms, self.kappa)
-
     def admissible(self, x):
         """False where the profile crosses the axis (r < 0 off the pole).
 
