@@ -206,7 +206,7 @@ class Mesh:
         Number of profile nodes from the pole to the edge, 20 to 5000.
     distribution : str
         Node placement: ``"adaptive"`` (refined where the shape bends) or
-        ``"uniform"`` (uniform in the material area coordinate).
+        ``"uniform"`` (uniform in arclength).
     """
 
     nodes: int = 200
