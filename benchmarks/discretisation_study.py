@@ -1192,7 +1192,7 @@ def main(argv=None):
         out(markdown(b_rows, ["distribution", "nodes", "z_pole", "z_error", "bending", "bending_error", "total_error", "overhang", "iterations", "converged"],
                      {"z_pole": ".4f", "z_error": ".2e", "bending": ".4f", "bending_error": ".2e", "total_error": ".2e"}))
         out("\nfitted orders: " + _fmt_orders(b_orders))
-        out("\n" + ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in b_info.items()))
+        out("\n" + ", ".join(f"{k} = {v:.9g}" if isinstance(v, float) else f"{k} = {v}" for k, v in b_info.items()))
         if figdir is not None:
             figure_distribution(t_rows, b_rows, figdir / "distribution.png")
             figure_bud_nodes(200 if not args.quick else 80, figdir / "bud_nodes.png")

@@ -5,7 +5,8 @@ functions runs on a few small grids, and the physics it measures is asserted
 at a level those grids can show: second-order geometry, a pole height that
 converges under a point force while H at the pole does not, adaptive nodes
 beating uniform ones on a bud, the preconditioner lowering the condition
-number, node coordinates being ill-conditioned.
+number, the Gauss-Newton preconditioner solving a linker-confined small force
+in a few iterations, node coordinates being ill-conditioned.
 """
 
 import importlib.util
@@ -86,7 +87,8 @@ def test_coat_variants(study):
     assert len(rows) == 2 * 3 and len(refs) == 1
     assert all(np.isfinite(v) for d in orders.values() for v in d.values())
     by = {(r["variant"], r["nodes"]): r for r in rows}
-    # the package's cell-integrated C pays the variance of C inside each cell
+    # integrating (H - C)^2 exactly (the package's form before cc8fb32) pays the
+    # variance of C inside each cell; the package's cell average does not
     integ = by[("integrated", 120)]
     assert integ["variance_penalty"] > 0
     assert by[("averaged", 120)]["total_error"] < integ["total_error"]
@@ -107,11 +109,22 @@ def test_conditioning_and_unknowns(study):
     assert info["node_z_error"] > 100 * info["angle_z_error"]
 
 
+def test_gauss_newton_preconditioner(study):
+    """On a linker-confined small force (dense coupling of all the angles) the
+    package's Gauss-Newton preconditioner converges in a Newton-like step; the
+    diagonal one needs hundreds of iterations."""
+    (row,) = study.preconditioner_study(nodes=40, runs=(("confined force", 1e-6),))
+    assert row["kind_gn"] == "gauss-newton"
+    assert row["ok_gn"] and row["ok_diag"]
+    assert row["iter_gn"] <= 5 and row["iter_diag"] > 20 * row["iter_gn"]
+    assert abs(row["dE_gn"]) < 1e-9 and abs(row["dE_diag"]) < 1e-9
+
+
 def test_tether_tension_in_a_finite_patch(study):
     """The fixed-area patch balances the meridional stress at its clamped edge:
     the tube's tension is lambda0 + kappa c1(S)^2 / 4, not lambda0 (a 1e7 nm^2
     patch puts the tube 0.5 % inside R0)."""
-    (row,) = study.edge_stress_study(areas=(1.0e7,), nodes=120, height=6000.0)
+    (row,) = study.edge_stress_study(areas=(1.0e7,), nodes=100, height=6000.0)
     assert row["R_spread"] < 1e-2  # a clean cylinder in the middle of the tether
     assert row["R_over_R0_m1"] < -3e-3 and row["F_over_f0_m1"] > 3e-3
     assert row["sigma_over_lambda0_m1"] == pytest.approx(row["edge_stress_over_lambda0"], rel=0.15)
