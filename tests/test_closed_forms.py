@@ -272,7 +272,9 @@ def test_tether_converges_with_nodes():
     h = 3000.0
     energy, force, radius = [], [], []
     for n in (200, 400, 800, 1600):
-        eq = solve(scene(nodes=n, pole={"height": h}))
+        # Solved to 1e-7: at the default 1e-6 the 1600-node energy moves by
+        # 0.02 pN nm with the tolerance, a fifth of the difference measured.
+        eq = solve(scene(nodes=n, pole={"height": h}, solver={"gtol": 1e-7}))
         assert pole_held(eq, h, 1e-6)
         assert eq.scaled_gradient <= eq.scene.solver.gtol
         p = eq.profile
