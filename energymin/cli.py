@@ -2,7 +2,8 @@
 
     energymin run SCENE.toml [-o OUTDIR] [--nodes N] [--quiet] [--resume]
     energymin check SCENE.toml
-    energymin plot OUTDIR
+    energymin plot OUTDIR [--x KEY] [--y KEY]
+    energymin sweep SWEEP.toml [-o DIR] [--workers N] [--scheduler ADDRESS] [--quiet]
     energymin bench [--problems P,..] [--nodes N,..] [--repeats R] [--plot PNG] [--markdown MD]
 
 Exit codes: 0 done; 1 ran but did not converge; 2 bad input (the message
@@ -84,9 +85,33 @@ def _run_kinetics(scene, outdir, args, say):
 def _cmd_plot(args):
     from .plot import plot_run
 
+    if (Path(args.outdir) / "sweep.csv").is_file():
+        from .plot import plot_sweep
+
+        print(plot_sweep(args.outdir, x=args.x, y=args.y))
+        return EXIT_OK
     for path in plot_run(args.outdir):
         print(path)
     return EXIT_OK
+
+
+def _cmd_sweep(args):
+    from .sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep)  # validated before anything is written
+    if args.workers is not None and args.workers < 1:
+        print(f"energymin: sweep: --workers must be >= 1 (got {args.workers})", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    outdir = Path(args.output) if args.output else Path(Path(args.sweep).stem + "_out")
+    say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr))
+    say(f"energymin {__version__}: sweep {sweep.name} ({len(sweep.points)} points) into {outdir}")
+    rows = run_sweep(sweep, outdir, workers=args.workers, scheduler=args.scheduler,
+                     progress=not args.quiet, say=say)
+    failed = [r for r in rows if r["status"] != "done"]
+    say(f"{len(rows) - len(failed)} done, {len(failed)} failed; wrote {outdir / 'sweep.csv'}")
+    for r in failed:
+        print(f"energymin: {r['folder']}: {r['reason']}", file=sys.stderr)
+    return EXIT_NOT_CONVERGED if failed else EXIT_OK
 
 
 def _cmd_bench(args):
@@ -138,7 +163,17 @@ def build_parser():
 
     p = sub.add_parser("plot", help="draw the figures of a finished run (PNG)")
     p.add_argument("outdir")
+    p.add_argument("--x", help="sweep folder: the parameter on the x axis (dotted key)")
+    p.add_argument("--y", help="sweep folder: the parameter on the y axis (dotted key)")
     p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("sweep", help="run a parameter sweep (one run folder per point, sweep.csv)")
+    p.add_argument("sweep", help="sweep file (TOML)")
+    p.add_argument("-o", "--output", help="sweep folder (default: <sweep>_out)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: os.cpu_count())")
+    p.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://host:port)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("bench", help="time reference problems against node count; print a markdown table")
     p.add_argument("--problems", default="tether,bleb,small_force", help="comma-separated (default: all)")

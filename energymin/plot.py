@@ -29,6 +29,7 @@ __all__ = [
     "plot_profile",
     "plot_curvature",
     "plot_run",
+    "plot_sweep",
     "zoom_radius",
     "COLOR_LABELS",
 ]
@@ -453,3 +454,118 @@ def plot_kinetics(outdir, run=None, dpi=150) -> list[Path]:
         fig.suptitle(f"{run.name}: shapes")
         paths.append(_save(fig, outdir / "shapes.png", dpi))
     return paths
+
+
+# --------------------------------------------------------------------------------------
+# Sweeps
+# --------------------------------------------------------------------------------------
+_OUTCOMES = (
+    ("overhang", "tab:red", "o"),
+    ("no overhang", "tab:blue", "o"),
+    ("pinch-off", "tab:purple", "D"),
+    ("failed", "0.5", "X"),
+)
+
+
+def _sweep_outcome(row: Mapping[str, Any]) -> str:
+    if str(row.get("status")) != "done":
+        return "failed"
+    if "pinch" in str(row.get("stop_reason") or "").lower():
+        return "pinch-off"
+    oh = row.get("overhang")
+    return "overhang" if (oh is True or (isinstance(oh, (int, float, np.number)) and oh == 1)) else "no overhang"
+
+
+def _sweep_axis(values: np.ndarray):
+    """(positions, tick labels or None, log?) for one swept parameter."""
+    try:
+        num = np.asarray(values, dtype=float)
+        numeric = values.dtype.kind in "fiu" and np.all(np.isfinite(num))
+    except (TypeError, ValueError):
+        numeric = False
+    if numeric:
+        pos = num[num > 0]
+        log = bool(len(pos) == len(num) and pos.min() > 0 and pos.max() / pos.min() > 10)
+        return num, None, log
+    cats = list(dict.fromkeys(str(v) for v in values))
+    return np.array([cats.index(str(v)) for v in values], dtype=float), cats, False
+
+
+def plot_sweep(outdir: str | os.PathLike, x: str | None = None, y: str | None = None,
+               dpi: int = 150) -> Path:
+    """Draw the phase map of a sweep folder: writes and returns ``outdir/phase_map.png``.
+
+    ``x`` and ``y`` are swept parameters (dotted keys, columns of sweep.csv before
+    ``status``); by default the first two that take more than one value. A numeric
+    axis spanning more than 10x is logarithmic; a string axis is categorical.
+    Colour: overhang / no overhang / pinch-off (the stop reason says so) / failed.
+    Second channel, written next to each marker: the time of the first overhang (s)
+    in a kinetics sweep where there is one, else the neck radius (nm) where there
+    is a neck.
+    """
+    from .sweep import RESULT_COLUMNS, SWEEP_FILE
+
+    outdir = Path(outdir)
+    table = _io.read_csv_table(outdir / SWEEP_FILE)
+    names = list(table)
+    params = names[: names.index("status")] if "status" in names else [
+        c for c in names if c not in RESULT_COLUMNS]
+    n = len(table[names[0]]) if names else 0
+    varying = [p for p in params if len({str(v) for v in table[p]}) > 1] or params
+    for key in (x, y):
+        if key is not None and key not in params:
+            raise ValueError(f"{outdir / SWEEP_FILE}: {key!r} is not a swept parameter; "
+                             f"swept: {', '.join(params)}")
+    x = x or (varying[0] if varying else None)
+    y = y or next((p for p in varying if p != x), None)
+    if x is None:
+        raise ValueError(f"{outdir / SWEEP_FILE}: no swept parameter")
+    rows = [{k: table[k][i].item() if hasattr(table[k][i], "item") else table[k][i] for k in names}
+            for i in range(n)]
+    xs, xcats, xlog = _sweep_axis(table[x])
+    if y is not None:
+        ys, ycats, ylog = _sweep_axis(table[y])
+    else:
+        ys, ycats, ylog = np.zeros(n), None, False
+
+    fig = Figure(figsize=(7.0, 5.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    outcomes = [_sweep_outcome(r) for r in rows]
+    for label, color, marker in _OUTCOMES:
+        sel = [i for i, o in enumerate(outcomes) if o == label]
+        if sel:
+            ax.scatter(xs[sel], ys[sel], s=140, c=color, marker=marker, label=f"{label} ({len(sel)})",
+                       edgecolors="k", linewidths=0.5, zorder=3)
+    kinetic = "first_overhang_t" in table and np.any(np.isfinite(np.asarray(table["first_overhang_t"], float)))
+    for i, r in enumerate(rows):
+        t_oh, neck = r.get("first_overhang_t"), r.get("neck_radius")
+        text = None
+        if kinetic and isinstance(t_oh, (int, float)) and np.isfinite(t_oh):
+            text = f"{t_oh:.0f} s"
+        elif isinstance(neck, (int, float)) and np.isfinite(neck):
+            text = f"{neck:.3g} nm"
+        if text:
+            ax.annotate(text, (xs[i], ys[i]), xytext=(7, 7), textcoords="offset points", fontsize=7)
+    for axis, key, cats, log in ((ax.xaxis, x, xcats, xlog), (ax.yaxis, y, ycats, ylog)):
+        if key is None:
+            axis.set_ticks([])
+            continue
+        if cats is not None:
+            axis.set_ticks(range(len(cats)), cats)
+        elif log:
+            (ax.set_xscale if axis is ax.xaxis else ax.set_yscale)("log")
+    ax.set_xlabel(x)
+    if y is not None:
+        ax.set_ylabel(y)
+    for setlim, cats in ((ax.set_xlim, xcats), (ax.set_ylim, ycats)):
+        if cats is not None:
+            setlim(-0.5, len(cats) - 0.5)
+    if xcats is None and not xlog and len(set(xs)) == 1:
+        ax.set_xlim(xs[0] - 1, xs[0] + 1)
+    ax.margins(0.15)
+    ax.grid(True, color="0.9", zorder=0)
+    second = "time to first overhang (s)" if kinetic else "neck radius (nm)"
+    ax.set_title(f"{outdir.name}: {n} points; labels: {second}", fontsize=10)
+    ax.legend(loc="best", fontsize=8)
+    return _save(fig, outdir / "phase_map.png", dpi)
