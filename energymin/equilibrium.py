@@ -185,10 +185,10 @@ class _Tally:
     linker_iterations: int = 0
 
 
-def _solve_mechanics(scene, dt, x, phi, multiplier, tally, gtol=None, coat=None):
+def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
     """Minimise at a fixed phi; with pole-height control, iterate the multiplier."""
     s = scene.solver
-    gtol = s.gtol if gtol is None else gtol
+    gtol = s.gtol
     if scene.pole is None:
         prob = _make_problem(scene, dt, phi, 0.0, 0.0, coat)
         m = minimize(prob, x, gtol, s.maxiter, s.history)
@@ -264,13 +264,13 @@ def solve_on_grid(
     if scene.linkers is not None and phi is None:
         phi = phi_start if phi_start is not None else model.initial_phi(scene)
     if not steady:
-        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally, None, coat)
+        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat)
         return prob, m, multiplier, phi, held
     ok = False
     tally.linker_iterations = 0
     mixer = Anderson(memory=5)
     for k in range(MAX_OUTER):
-        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally, None, coat)
+        prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat)
         x = m.x
         p = prob.profile(x)
         old = phi.at(p.a_node)
