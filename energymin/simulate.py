@@ -38,8 +38,8 @@ from pathlib import Path
 
 import numpy
 
-from . import __version__, grid, io, mesh, model
-from .equilibrium import neck_radius, solve
+from . import __version__, grid, io, mesh
+from .equilibrium import solve
 from .fields import CoatStep, MaterialField, ScaledCoat
 from .kinetics import lipids as ps_kinetics
 from .kinetics import linkers as linker_kinetics

@@ -95,3 +95,16 @@ def test_cli_bench_runs(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "### small_force" in out and "energymin bench --problems small_force --nodes 40" in out
     assert md.read_text() + "\n" == out
+
+
+def test_bench_scenes_are_the_example_scenes():
+    """bench.tether and bench.bleb restate the example scene files (the
+    examples are not installed with the package); they must not drift."""
+    from pathlib import Path
+
+    from energymin import bench
+    from energymin.scene import load_scene
+
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    assert bench.tether(200) == load_scene(examples / "tether" / "tether.toml")
+    assert bench.bleb(200) == load_scene(examples / "bleb" / "bleb.toml")

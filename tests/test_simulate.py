@@ -1,15 +1,12 @@
 """The kinetics time loop: determinism, resume after SIGKILL, step-size convergence."""
 
-import json
 import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy
-import pytest
 
 from energymin import io
 from energymin.scene import scene_from_dict, with_changes
