@@ -42,7 +42,11 @@ __all__ = ["Equilibrium", "solve", "solve_on_grid", "stage_nodes", "PHI_TOL", "P
 PHI_TOL = 1e-5
 #: The same on the coarse stages, which only prepare a starting point.
 COARSE_PHI_TOL = 1e-4
-#: Relative tolerance on the pole height under pole-height control.
+#: Relative tolerance on the pole height under pole-height control, at most;
+#: a looser solver tolerance loosens it to ``solver.gtol`` (tightening the
+#: height far below the shape's own accuracy only costs iterations: measured
+#: on the 50-node tether at gtol 1e-4, 818 evaluations against 261, the same
+#: force to 1e-5; docs/accuracy.md).
 POLE_TOL = 1e-6
 #: Iterations allowed for the linker fixed point and the pole multiplier.
 MAX_OUTER = 200
@@ -82,6 +86,8 @@ class Equilibrium:
         Nodes, iterations and convergence of each coarse-to-fine stage.
     wall_time_s : float
     message : str
+    hessian_products : int
+        Hessian-vector products (``solver.method = "trust-krylov"`` only).
     """
 
     scene: object
@@ -100,6 +106,7 @@ class Equilibrium:
     pole_iterations: object
     stages: list = field(default_factory=list)
     wall_time_s: float = 0.0
+    hessian_products: int = 0
     message: str = ""
 
     @property
@@ -181,6 +188,7 @@ def _make_problem(scene, dt, phi, multiplier, stiffness, coat=None):
 class _Tally:
     iterations: int = 0
     evaluations: int = 0
+    hessian_products: int = 0
     pole_iterations: int = 0
     linker_iterations: int = 0
 
@@ -191,9 +199,10 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
     gtol = s.gtol
     if scene.pole is None:
         prob = _make_problem(scene, dt, phi, 0.0, 0.0, coat)
-        m = minimize(prob, x, gtol, s.maxiter, s.history)
+        m = minimize(prob, x, gtol, s.maxiter, s.history, precondition=s.precondition, method=s.method)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
+        tally.hessian_products += m.hessian_products
         return prob, m, 0.0, True
     h = scene.pole.height
     mu = _pole_stiffness(scene)
@@ -201,18 +210,19 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
     inner = gtol
     for k in range(MAX_OUTER):
         prob = _make_problem(scene, dt, phi, multiplier, mu, coat)
-        m = minimize(prob, x, inner, s.maxiter, s.history)
+        m = minimize(prob, x, inner, s.maxiter, s.history, precondition=s.precondition, method=s.method)
         if m.iterations == 0:
             # The multiplier moved too little to register at this tolerance:
             # solve more tightly, or the loop would stand still.
             inner = max(0.1 * inner, 1e-10)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
+        tally.hessian_products += m.hessian_products
         x = m.x
         gap = float(prob.profile(x).z[0] - h)
         multiplier = multiplier - mu * gap
         tally.pole_iterations = k + 1
-        if abs(gap) <= POLE_TOL * abs(h):
+        if abs(gap) <= max(POLE_TOL, gtol) * abs(h):
             held = True
             break
     # Re-solve is not needed: the multiplier after the update is the
@@ -392,4 +402,5 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
         stages=stages,
         wall_time_s=time.perf_counter() - t_start,
         message="; ".join(notes),
+        hessian_products=tally.hessian_products,
     )

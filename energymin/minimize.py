@@ -17,12 +17,22 @@ force and a tether.  Here:
   *converged*;
 * a line-search failure above the tolerance is retried from the point
   reached with a fresh history (and a fresh preconditioner), a few times.
+
+``method="trust-krylov"`` is the second-order alternative: scipy's
+trust-region method with exact Hessian-vector products from autograd (a
+reverse-over-reverse product, about three gradients' cost), in the same
+preconditioned unknowns and with the same convergence test.  It takes 10 to
+20 Newton iterations where L-BFGS takes 100 to 250, but each needs 5 to 10
+Hessian products; measured against L-BFGS it was slower on every bench
+problem (docs/accuracy.md), so L-BFGS stays the default.
 """
 
 from dataclasses import dataclass
 
 import numpy
+import autograd.numpy as anp
 from autograd import value_and_grad
+from autograd.differential_operators import hessian_vector_product
 from scipy.optimize import minimize as _scipy_minimize
 from threadpoolctl import ThreadpoolController
 
@@ -34,7 +44,10 @@ from .precondition import Preconditioner
 #: negligible with one thread), so the minimiser runs BLAS single-threaded.
 _THREADS = ThreadpoolController()
 
-__all__ = ["Minimum", "minimize", "check_gradient"]
+__all__ = ["Minimum", "minimize", "check_gradient", "METHODS"]
+
+#: The minimisers: ``"lbfgs"`` (default) and ``"trust-krylov"``.
+METHODS = ("lbfgs", "trust-krylov")
 
 
 @dataclass(frozen=True)
@@ -52,6 +65,10 @@ class Minimum:
     converged : bool
         ``scaled_gradient <= gtol``.
     iterations, evaluations, restarts : int
+        ``evaluations`` counts energy-and-gradient evaluations.
+    hessian_products : int
+        Hessian-vector products (trust-krylov only; each costs about three
+        gradients).
     message : str
         The verdict and scipy's last message.
     """
@@ -64,6 +81,7 @@ class Minimum:
     evaluations: int
     restarts: int
     message: str
+    hessian_products: int = 0
 
 
 class _Objective:
@@ -100,7 +118,7 @@ class _Objective:
 
 
 def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
-             precondition="gauss-newton"):
+             precondition="gauss-newton", method="lbfgs"):
     """Minimise ``problem.energy`` from ``x0`` with preconditioned L-BFGS.
 
     Parameters
@@ -119,11 +137,18 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
     precondition : {"gauss-newton", "diagonal"}
         The change of variables (:class:`~energymin.precondition.Preconditioner`);
         Gauss-Newton falls back to diagonal where it is unavailable.
+    method : {"lbfgs", "trust-krylov"}
+        L-BFGS-B, or the trust-region Newton-Krylov method with autograd
+        Hessian-vector products (``history`` and ``max_restarts`` then unused).
 
     Returns
     -------
     Minimum
     """
+    if method == "trust-krylov":
+        return _trust_krylov(problem, x0, gtol, maxiter, precondition)
+    if method != "lbfgs":
+        raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     x = numpy.asarray(x0, float).copy()
     nit = nfev = restarts = 0
     message = ""
@@ -189,6 +214,68 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
         evaluations=nfev,
         restarts=restarts,
         message=f"{verdict}; scipy: {message}",
+    )
+
+
+def _trust_krylov(problem, x0, gtol, maxiter, precondition):
+    """Trust-region Newton-Krylov in the preconditioned unknowns y, x = x0 + T y."""
+    x0 = numpy.asarray(x0, float).copy()
+    precond = Preconditioner(problem, x0, precondition)
+    n = x0.size
+    # The change of variables as an explicit matrix, so that autograd can
+    # differentiate through it twice (solve_triangular has no vjp).
+    T = numpy.column_stack([precond.to_x(e) - x0 for e in numpy.eye(n)])
+    scale = problem.kappa
+
+    def f(y):
+        return problem.energy(x0 + anp.dot(T, y)) / scale
+
+    vg = value_and_grad(f)
+    hvp = hessian_vector_product(f)
+    stiffness = problem.stiffness(x0)
+    state = {"nfev": 0, "nhev": 0, "last": None}
+
+    def fun(y):
+        state["nfev"] += 1
+        x = x0 + T @ y
+        if not problem.admissible(x):
+            return 1e6 * (1.0 + abs(state["last"] or 0.0)), numpy.zeros_like(y)
+        value, g = vg(y)
+        if not numpy.isfinite(value) or not numpy.all(numpy.isfinite(g)):
+            return 1e6 * (1.0 + abs(state["last"] or 0.0)), numpy.zeros_like(y)
+        state["last"] = value
+        return value, g
+
+    def hessp(y, v):
+        state["nhev"] += 1
+        return hvp(y, v)
+
+    def check(intermediate_result):
+        x = x0 + T @ intermediate_result.x
+        _, g = value_and_grad(problem.energy)(x)
+        if problem.scaled_gradient(x, g, stiffness) <= gtol:
+            raise StopIteration
+
+    with _THREADS.limit(limits=1, user_api="blas"):
+        res = _scipy_minimize(
+            fun, numpy.zeros(n), jac=True, hessp=hessp, method="trust-krylov",
+            callback=check, options={"gtol": 0.0, "maxiter": maxiter},
+        )
+    x = x0 + T @ res.x
+    value, grad = value_and_grad(problem.energy)(x)
+    sg = problem.scaled_gradient(x, grad)
+    converged = bool(sg <= gtol and numpy.isfinite(value))
+    verdict = "converged" if converged else f"not converged (scaled gradient {sg:.3g} > {gtol:.3g})"
+    return Minimum(
+        x=x,
+        energy=float(value),
+        scaled_gradient=float(sg),
+        converged=converged,
+        iterations=int(res.nit),
+        evaluations=state["nfev"],
+        restarts=0,
+        message=f"{verdict}; scipy trust-krylov: {res.message}",
+        hessian_products=state["nhev"],
     )
 
 

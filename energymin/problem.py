@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy
 
-from .profile import build_profile, lengths_for_area
+from .profile import lengths_for_area, profile_for_area
 
 __all__ = ["Problem"]
 
@@ -48,7 +48,7 @@ class Problem:
 
     def profile(self, x):
         """The :class:`~energymin.profile.Profile` of the unknowns ``x`` ((n,))."""
-        return build_profile(x, lengths_for_area(x, self.dt, self.area))
+        return profile_for_area(x, self.dt, self.area)
 
     def energy(self, x):
         """Total energy, pN nm (autograd-differentiable)."""

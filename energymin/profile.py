@@ -33,39 +33,18 @@ division by r is guarded with the double-``where`` idiom so that no NaN
 reaches a gradient.
 """
 
-from collections import namedtuple
+from functools import cached_property
 
 import autograd.numpy as np
 
 __all__ = [
     "Profile",
     "build_profile",
+    "profile_for_area",
     "lengths_for_area",
     "angles_from_points",
     "safe_divide",
 ]
-
-Profile = namedtuple(
-    "Profile",
-    [
-        "r",  # (n+1,) node radii, nm; r[0] = 0
-        "z",  # (n+1,) node heights, nm; z[-1] = 0
-        "s",  # (n+1,) arclength from the pole at the nodes, nm
-        "psi",  # (n,) segment tangent angles, rad
-        "lengths",  # (n,) segment lengths, nm
-        "psi_node",  # (n+1,) tangent angle at the nodes, rad
-        "cell_length",  # (n+1,) dual-cell arclength h_i, nm
-        "c1",  # (n+1,) meridional curvature d psi / ds, 1/nm
-        "c2",  # (n+1,) parallel curvature sin(psi) / r, 1/nm
-        "H",  # (n+1,) mean curvature, 1/nm, positive for a cap toward +z
-        "cell_area",  # (n+1,) dual-cell areas, nm^2
-        "a_node",  # (n+1,) area coordinate (area from the pole) at the nodes, nm^2
-        "a_mid",  # (n,) area coordinate at the segment midpoints, nm^2
-        "area",  # scalar, total area, nm^2
-        "volume",  # scalar, volume between the surface and z = 0, nm^3
-        "excess_area",  # scalar, area - pi r_edge^2, nm^2
-    ],
-)
 
 
 def safe_divide(num, den, mask, fill):
@@ -92,8 +71,149 @@ def _cumsum0(x):
     return np.concatenate([np.zeros(1), np.cumsum(x)])
 
 
-def build_profile(psi, lengths, closed=False, psi_end=0.0):
+class Profile:
     """Nodes, curvatures, cell areas and volume of a polyline profile.
+
+    Each quantity is computed when it is first read and then kept, so an
+    energy that needs only some of them (a tether has no volume, a scene
+    without linkers no heights but the pole's) traces only those: under
+    autograd every operation not done is one not differentiated.  Build one
+    with :func:`build_profile` or :func:`profile_for_area`.
+
+    Attributes (n segments, n + 1 nodes, pole first)
+    -------------------------------------------------
+    r : (n+1,) node radii, nm; r[0] = 0
+    z : (n+1,) node heights, nm; z[-1] = 0
+    pole_height : scalar, z[0], nm
+    s : (n+1,) arclength from the pole at the nodes, nm
+    psi : (n,) segment tangent angles, rad
+    lengths : (n,) segment lengths, nm
+    psi_node : (n+1,) tangent angle at the nodes, rad
+    cell_length : (n+1,) dual-cell arclength h_i, nm
+    c1 : (n+1,) meridional curvature d psi / ds, 1/nm
+    c2 : (n+1,) parallel curvature sin(psi) / r, 1/nm (c1 at a pole)
+    H : (n+1,) mean curvature, 1/nm, positive for a cap toward +z
+    cell_area : (n+1,) dual-cell areas, nm^2
+    a_node : (n+1,) area coordinate (area from the pole) at the nodes, nm^2
+    a_mid : (n,) area coordinate at the segment midpoints, nm^2
+    area : scalar, total area, nm^2
+    volume : scalar, volume between the surface and z = 0, nm^3
+    excess_area : scalar, area - pi r_edge^2, nm^2
+    """
+
+    def __init__(self, psi, lengths, closed=False, psi_end=0.0, r=None):
+        self.psi = psi
+        self.lengths = lengths
+        self.closed = closed
+        self.psi_end = psi_end
+        if r is not None:
+            self.__dict__["r"] = r
+
+    @property
+    def n(self):
+        """Number of segments."""
+        return self.psi.shape[0]
+
+    @cached_property
+    def dz(self):
+        """(n,) height change along each segment, nm."""
+        return self.lengths * np.sin(self.psi)
+
+    @cached_property
+    def r(self):
+        return _cumsum0(self.lengths * np.cos(self.psi))
+
+    @cached_property
+    def z(self):
+        zc = _cumsum0(self.dz)
+        return zc - zc[-1]
+
+    @cached_property
+    def pole_height(self):
+        return -np.sum(self.dz)
+
+    @cached_property
+    def s(self):
+        return _cumsum0(self.lengths)
+
+    @cached_property
+    def cell_length(self):
+        zero = np.zeros(1)
+        half = np.concatenate([zero, 0.5 * self.lengths, zero])  # (n+2,)
+        return half[:-1] + half[1:]
+
+    @cached_property
+    def c1(self):
+        zero = np.zeros(1)
+        psi_ext = np.concatenate([zero, self.psi, np.ones(1) * self.psi_end])  # pole, segments, edge
+        return (psi_ext[1:] - psi_ext[:-1]) / self.cell_length
+
+    @cached_property
+    def psi_node(self):
+        psi = self.psi
+        return np.concatenate([np.zeros(1), 0.5 * (psi[:-1] + psi[1:]), np.ones(1) * self.psi_end])
+
+    @cached_property
+    def c2(self):
+        import numpy
+
+        on_axis = numpy.zeros(self.n + 1, dtype=bool)
+        on_axis[0] = True
+        if self.closed:
+            on_axis[-1] = True
+        # At a pole sin(psi)/r -> d psi/ds: both principal curvatures agree.
+        return safe_divide(np.sin(self.psi_node), self.r, on_axis, self.c1)
+
+    @cached_property
+    def H(self):
+        return -0.5 * (self.c1 + self.c2)
+
+    @cached_property
+    def _half_areas(self):
+        # Exact areas of the half frustums on each side of a node.
+        r = self.r
+        r_mid = 0.5 * (r[:-1] + r[1:])
+        area_lo = np.pi * (r[:-1] + r_mid) * 0.5 * self.lengths  # half segment after node j
+        area_hi = np.pi * (r_mid + r[1:]) * 0.5 * self.lengths  # half segment before node j+1
+        return r_mid, area_lo, area_hi
+
+    @cached_property
+    def cell_area(self):
+        _, lo, hi = self._half_areas
+        zero = np.zeros(1)
+        return np.concatenate([lo, zero]) + np.concatenate([zero, hi])
+
+    @cached_property
+    def a_node(self):
+        _, lo, hi = self._half_areas
+        return _cumsum0(lo + hi)
+
+    @cached_property
+    def a_mid(self):
+        return self.a_node[:-1] + self._half_areas[1]
+
+    @cached_property
+    def area(self):
+        return self.a_node[-1]
+
+    @cached_property
+    def volume(self):
+        # Volume between the surface and the plane z = 0, from the edge to
+        # the pole: sum of pi r^2 dz over the frustums (exact for the polyline).
+        r = self.r
+        return -np.sum(np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3.0 * self.dz)
+
+    @cached_property
+    def excess_area(self):
+        # area - pi r_edge^2 as a sum of non-negative terms: per segment
+        # pi (r_j + r_j+1) (l_j - dr_j) = 2 pi r_mid l_j (1 - cos psi_j).
+        # Exact for the polyline and free of the cancellation of the difference.
+        r_mid = self._half_areas[0]
+        return np.sum(4.0 * np.pi * r_mid * self.lengths * np.sin(0.5 * self.psi) ** 2)
+
+
+def build_profile(psi, lengths, closed=False, psi_end=0.0):
+    """The geometry of a polyline profile (computed lazily).
 
     Parameters
     ----------
@@ -112,67 +232,35 @@ def build_profile(psi, lengths, closed=False, psi_end=0.0):
     Returns
     -------
     Profile
-        The geometry; see the field comments of :data:`Profile`.  The edge
+        The geometry; see the attributes of :class:`Profile`.  The edge
         node is placed on z = 0 (``z[-1] == 0``).
     """
-    n = psi.shape[0]
-    dr = lengths * np.cos(psi)
-    dz = lengths * np.sin(psi)
-    r = _cumsum0(dr)
-    zc = _cumsum0(dz)
-    z = zc - zc[-1]
-    s = _cumsum0(lengths)
+    return Profile(psi, lengths, closed, psi_end)
 
-    zero = np.zeros(1)
-    end = np.ones(1) * psi_end
-    psi_ext = np.concatenate([zero, psi, end])  # (n+2,): pole, segments, edge
-    half = np.concatenate([zero, 0.5 * lengths, zero])  # (n+2,)
-    cell_length = half[:-1] + half[1:]  # (n+1,)
-    c1 = (psi_ext[1:] - psi_ext[:-1]) / cell_length
-    psi_node = np.concatenate([zero, 0.5 * (psi[:-1] + psi[1:]), end])
 
-    on_axis = np.zeros(n + 1, dtype=bool)
-    on_axis[0] = True
-    if closed:
-        on_axis[-1] = True
-    # At a pole sin(psi)/r -> d psi/ds: both principal curvatures agree.
-    c2 = safe_divide(np.sin(psi_node), r, on_axis, c1)
-    H = -0.5 * (c1 + c2)
+def profile_for_area(psi, dt, area):
+    """The profile of segment angles ``psi`` on a patch of prescribed area.
 
-    # Exact areas of the half frustums on each side of a node.
-    r_mid = 0.5 * (r[:-1] + r[1:])
-    area_lo = np.pi * (r[:-1] + r_mid) * 0.5 * lengths  # half segment after node j
-    area_hi = np.pi * (r_mid + r[1:]) * 0.5 * lengths  # half segment before node j+1
-    cell_area = np.concatenate([area_lo, zero]) + np.concatenate([zero, area_hi])
-    seg_area = area_lo + area_hi
-    a_node = _cumsum0(seg_area)
-    a_mid = a_node[:-1] + area_lo
+    Same as ``build_profile(psi, lengths_for_area(psi, dt, area))``, with
+    the radii of the unit-scale profile reused (fewer traced operations).
 
-    # Volume between the surface and the plane z = 0, from the edge to the
-    # pole: sum of pi r^2 dz over the frustums (exact for the polyline).
-    volume = -np.sum(np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3.0 * dz)
-    # area - pi r_edge^2 as a sum of non-negative terms: per segment
-    # pi (r_j + r_j+1) (l_j - dr_j) = 2 pi r_mid l_j (1 - cos psi_j).  Exact
-    # for the polyline and free of the cancellation of the difference.
-    excess_area = np.sum(4.0 * np.pi * r_mid * lengths * np.sin(0.5 * psi) ** 2)
-    return Profile(
-        r=r,
-        z=z,
-        s=s,
-        psi=psi,
-        lengths=lengths,
-        psi_node=psi_node,
-        cell_length=cell_length,
-        c1=c1,
-        c2=c2,
-        H=H,
-        cell_area=cell_area,
-        a_node=a_node,
-        a_mid=a_mid,
-        area=a_node[-1],
-        volume=volume,
-        excess_area=excess_area,
-    )
+    Parameters
+    ----------
+    psi : (n,) float
+        Segment angles, rad.
+    dt : (n,) float
+        Fractions of the total arclength, positive, summing to 1.
+    area : float
+        Total membrane area of the patch, nm^2.
+
+    Returns
+    -------
+    Profile
+    """
+    r_unit = _cumsum0(dt * np.cos(psi))
+    g = np.sum(np.pi * (r_unit[:-1] + r_unit[1:]) * dt)
+    scale = np.sqrt(area / g)
+    return Profile(psi, scale * dt, r=scale * r_unit)
 
 
 def lengths_for_area(psi, dt, area):

@@ -37,6 +37,7 @@ def summarize(eq, n_theta=N_THETA):
         "nodes": eq.nodes,
         "iterations": eq.iterations,
         "evaluations": eq.evaluations,
+        "hessian_products": eq.hessian_products,
         "scaled_gradient": eq.scaled_gradient,
         "wall_time_s": eq.wall_time_s,
         "energy": eq.energy,

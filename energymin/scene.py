@@ -320,11 +320,18 @@ class Solver:
         Maximum number of iterations, 1 to 10**7.
     history : int
         Number of L-BFGS correction pairs kept, 3 to 200.
+    method : str
+        ``"lbfgs"`` (default) or ``"trust-krylov"`` (trust-region Newton with
+        autograd Hessian-vector products; measured slower, docs/accuracy.md).
+    precondition : str
+        ``"gauss-newton"`` (default) or ``"diagonal"``.
     """
 
     gtol: float = 1e-6
     maxiter: int = 20000
     history: int = 20
+    method: str = "lbfgs"
+    precondition: str = "gauss-newton"
 
 
 @dataclass(frozen=True)
@@ -757,6 +764,14 @@ TABLES: dict = {
             KeySpec("gtol", "float", 1e-6, interval(0, 1e-2, left="("), "", "scaled-gradient tolerance"),
             KeySpec("maxiter", "int", 20000, interval(1, 10**7), "", "maximum iterations"),
             KeySpec("history", "int", 20, interval(3, 200), "", "L-BFGS memory"),
+            KeySpec(
+                "method", "str", "lbfgs", one_of("lbfgs", "trust-krylov"), "",
+                "minimiser: L-BFGS-B or trust-region Newton-Krylov",
+            ),
+            KeySpec(
+                "precondition", "str", "gauss-newton", one_of("gauss-newton", "diagonal"), "",
+                "change of variables of the minimiser",
+            ),
         ),
         fill_defaults=True,
         doc="L-BFGS settings",

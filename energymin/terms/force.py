@@ -18,7 +18,7 @@ __all__ = ["energy", "term", "pole_constraint", "pole_constraint_term"]
 
 def energy(profile, force):
     """Point-force energy, pN nm."""
-    return -force * profile.z[0]
+    return -force * profile.pole_height
 
 
 def term(force):
@@ -38,7 +38,7 @@ def pole_constraint(profile, height, multiplier, stiffness):
     stiffness : float
         Penalty stiffness mu, pN/nm.
     """
-    gap = profile.z[0] - height
+    gap = profile.pole_height - height
     return -multiplier * gap + 0.5 * stiffness * gap**2
 
 
