@@ -50,8 +50,15 @@ __all__ = [
     "tether",
     "bleb",
     "small_force",
+    "confined_force",
+    "bud",
+    "sphere",
+    "cylinder",
+    "Evaluated",
     "tube_radius",
     "BenchProblem",
+    "settings_label",
+    "DEFAULT_PROBLEMS",
     "PROBLEMS",
     "run_bench",
     "reference_values",
@@ -165,6 +172,123 @@ def small_force(nodes=200):
     )
 
 
+#: The linker confinement of :func:`confined_force`: k = rho phi k_lin with
+#: bond length 0, so phi = 1/(1 + zeta) everywhere (the scene defaults rho
+#: 4e-4 /nm^2, zeta 0.01; k_lin 0.1 pN/nm).
+CONFINED_LINKERS = {"stiffness": 0.1, "bond_length": 0.0}
+
+
+def confined_force(nodes=200):
+    """The small force of :func:`small_force` on a membrane held by linkers.
+
+    Bond length 0: the linkers do not unbind, phi = 1/(1 + zeta) uniformly,
+    a uniform confinement k = rho phi k_lin = 3.96e-5 pN/nm^3 (confinement
+    length (kappa/2k)^(1/4) = 55 nm). Closed form on an infinite membrane:
+    :func:`energymin.analytic.point_force_height_confined`.
+    """
+    return scene_from_dict(
+        {
+            "name": "confined_force",
+            "membrane": {"kappa": TETHER_KAPPA, "tension": TETHER_TENSION, "area": TETHER_AREA},
+            "mesh": {"nodes": int(nodes)},
+            "force": {"value": SMALL_FORCE},
+            "linkers": dict(CONFINED_LINKERS),
+        },
+        source="energymin.bench.confined_force",
+    )
+
+
+def bud(nodes=200):
+    """The coat bud of examples/bud/bud.toml at ``nodes`` nodes.
+
+    kappa 90 kBT, tension 0.001 pN/nm, area 4e7 nm^2, C = 0.013 1/nm on a
+    coat of 50265 nm^2: a bud with an overhang and an open neck.
+    """
+    return scene_from_dict(
+        {
+            "name": "bud",
+            "membrane": {"kappa_kBT": 90.0, "tension": 0.001, "area": 4.0e7},
+            "mesh": {"nodes": int(nodes)},
+            "curvature": {"value": 0.013, "area": 50265.0},
+        },
+        source="energymin.bench.bud",
+    )
+
+
+#: Radius of the sphere and cylinder of the discretisation problems, nm.
+SHAPE_RADIUS = 100.0
+
+
+class Evaluated:
+    """What a discretisation-only problem returns in place of an Equilibrium.
+
+    Attributes
+    ----------
+    energy : float
+        The discrete energy of the exact shape, pN nm.
+    converged : bool
+        Always True (nothing is solved).
+    iterations, evaluations : int
+        0 and 1.
+    """
+
+    def __init__(self, energy):
+        self.energy = float(energy)
+        self.converged = True
+        self.iterations = 0
+        self.evaluations = 1
+        self.scaled_gradient = 0.0
+        self.message = "energy of the exact shape (no minimisation)"
+        self.stages = []
+
+
+def sphere(nodes=200):
+    """A closed sphere of radius 100 nm sampled at ``nodes`` nodes uniform in
+    the polar angle; its discrete bending energy against 4 pi kappa.
+
+    Returns a callable that evaluates it (a discretisation problem: no
+    minimisation).
+    """
+    from .profile import angles_from_points, build_profile
+
+    def evaluate():
+        t = numpy.linspace(0.0, numpy.pi, int(nodes))
+        r, z = SHAPE_RADIUS * numpy.sin(t), SHAPE_RADIUS * numpy.cos(t)
+        r[0] = r[-1] = 0.0
+        psi, lengths = angles_from_points(r, z)
+        p = build_profile(psi, lengths, closed=True, psi_end=-numpy.pi)
+        return Evaluated(TETHER_KAPPA * numpy.sum(p.H**2 * p.cell_area))
+
+    return evaluate
+
+
+def cylinder(nodes=200):
+    """A tube of radius 100 nm and length 1000 nm capped by a hemisphere,
+    ``nodes`` nodes split evenly; the discrete bending energy of the tube
+    nodes against kappa pi L / (2 R). Exact to rounding by construction
+    (c1 = 0, c2 = 1/R on the tube): a check, not a convergence study.
+    """
+    from .profile import angles_from_points, build_profile
+
+    def evaluate():
+        n_cap = max(2, int(nodes) // 2)
+        n_tube = max(2, int(nodes) - n_cap - 1)
+        t = numpy.linspace(0.0, numpy.pi / 2, n_cap + 1)
+        r_cap, z_cap = SHAPE_RADIUS * numpy.sin(t), SHAPE_RADIUS * numpy.cos(t)
+        r_cap[-1] = SHAPE_RADIUS
+        z_tube = -numpy.linspace(0.0, 1000.0, n_tube + 1)[1:]
+        r = numpy.concatenate([r_cap, numpy.full(n_tube, SHAPE_RADIUS)])
+        z = numpy.concatenate([z_cap, z_tube])
+        psi, lengths = angles_from_points(r, z)
+        p = build_profile(psi, lengths, psi_end=-numpy.pi / 2)
+        tube = numpy.arange(n_cap + 1, p.r.size - 1)
+        ev = Evaluated(TETHER_KAPPA * numpy.sum(p.H[tube] ** 2 * p.cell_area[tube]))
+        ev.tube_length = float(numpy.sum(p.cell_length[tube]))
+        return ev
+
+    return evaluate
+
+
 def tube_radius(eq):
     """Median radius of the straight part of a tether, nm.
 
@@ -202,6 +326,24 @@ def _small_force_exact(scene, eq):
     return {"pole_height": analytic.point_force_height_disc(scene.force.value, m.kappa, m.tension, r_edge)}
 
 
+def _confined_exact(scene, eq):
+    m, lk = scene.membrane, scene.linkers
+    k = lk.density * lk.stiffness / (1.0 + lk.zeta)
+    return {"pole_height": float(analytic.point_force_height_confined(scene.force.value, m.kappa, m.tension, k))}
+
+
+def _energy_measure(ev):
+    return {"energy": ev.energy}
+
+
+def _sphere_exact(scene, ev):
+    return {"energy": float(analytic.sphere_bending_energy(TETHER_KAPPA))}
+
+
+def _cylinder_exact(scene, ev):
+    return {"energy": float(analytic.cylinder_bending_energy(TETHER_KAPPA, SHAPE_RADIUS, ev.tube_length))}
+
+
 def _bleb_measure(eq):
     return {"pole_height": eq.pole_height, "energy": float(eq.energy["total"])}
 
@@ -224,6 +366,10 @@ class BenchProblem:
         Quantity -> "label (unit)" for the table.
     reference_kind : str
         How the reference is obtained, for the table (closed-form problems).
+    solves : bool
+        False for a discretisation problem: ``scene(nodes)`` then returns a
+        callable that evaluates the discrete energy of an exact shape
+        (an :class:`Evaluated`), and solver settings do not apply.
     """
 
     name: str
@@ -232,6 +378,7 @@ class BenchProblem:
     exact: object = None
     labels: dict = field(default_factory=dict)
     reference_kind: str = ""
+    solves: bool = True
 
 
 PROBLEMS = {
@@ -258,7 +405,43 @@ PROBLEMS = {
         {"pole_height": "pole height (nm)"},
         "closed form: linear clamped disc (analytic.point_force_height_disc) at the solved edge radius",
     ),
+    "confined_force": BenchProblem(
+        "confined_force",
+        confined_force,
+        _small_force_measure,
+        _confined_exact,
+        {"pole_height": "pole height (nm)"},
+        "closed form: linear response of an infinite confined membrane (analytic.point_force_height_confined)",
+    ),
+    "bud": BenchProblem(
+        "bud",
+        bud,
+        _bleb_measure,
+        None,
+        {"pole_height": "pole height (nm)", "energy": "total energy (pN nm)"},
+    ),
+    "sphere": BenchProblem(
+        "sphere",
+        sphere,
+        _energy_measure,
+        _sphere_exact,
+        {"energy": "bending energy (pN nm)"},
+        "closed form: 4 pi kappa",
+        solves=False,
+    ),
+    "cylinder": BenchProblem(
+        "cylinder",
+        cylinder,
+        _energy_measure,
+        _cylinder_exact,
+        {"energy": "tube bending energy (pN nm)"},
+        "closed form: kappa pi L / (2 R)",
+        solves=False,
+    ),
 }
+
+#: Problems run by default (all of them).
+DEFAULT_PROBLEMS = tuple(PROBLEMS)
 
 
 def _problem(p):
@@ -286,17 +469,28 @@ def _load1():
         return float("nan")
 
 
-def _timed_solves(problem, nodes, repeats):
+def settings_label(settings):
+    """A short label of solver settings: ``"gtol=1e-4, history=10"`` or ``"default"``."""
+    if not settings:
+        return "default"
+    return ", ".join(f"{k.split('.')[-1]}={v:g}" if isinstance(v, float) else f"{k.split('.')[-1]}={v}"
+                     for k, v in settings.items())
+
+
+def _timed_solves(problem, nodes, repeats, settings=None):
     scene = problem.scene(nodes)
+    if problem.solves and settings:
+        scene = with_changes(scene, dict(settings))
+    run = scene if not problem.solves else (lambda: solve(scene))
     times, cpu, eqs = [], [], []
     for _ in range(repeats):
         c0 = time.process_time()
         t0 = time.perf_counter()
-        eq = solve(scene)
+        eq = run()
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         eqs.append(eq)
-    return scene, times, cpu, eqs
+    return (scene if problem.solves else None), times, cpu, eqs
 
 
 def reference_values(values_by_nodes, finest):
@@ -339,12 +533,13 @@ def reference_values(values_by_nodes, finest):
 
 
 def run_bench(
-    problems=("tether", "bleb", "small_force"),
+    problems=DEFAULT_PROBLEMS,
     nodes=DEFAULT_NODES,
     repeats=DEFAULT_REPEATS,
     reference_nodes=DEFAULT_REFERENCE_NODES,
     progress=_stderr,
     reference_gtol=DEFAULT_REFERENCE_GTOL,
+    settings=({},),
 ):
     """Time the reference problems at each node count.
 
@@ -363,6 +558,12 @@ def run_bench(
         ``solver.gtol`` of the reference solves (None: the scene's own).
     progress : callable or None
         Called with one line per solve batch (default: stderr).
+    settings : sequence of dict
+        Solver settings to compare, each a dict of dotted scene changes
+        (``{"solver.gtol": 1e-4, "mesh.distribution": "uniform"}``; ``{}``
+        the defaults). Every problem that solves is run at every node count
+        with each; discretisation problems once. The reference of a problem
+        without a closed form is solved once, with the defaults.
 
     Returns
     -------
@@ -378,7 +579,8 @@ def run_bench(
         ``reference_kind`` per quantity; ``reference_info`` (for fine
         references) the reference solve's nodes, time and convergence;
         ``stages`` the coarse-to-fine stages of the last repeat;
-        ``load_1min`` the 1-minute load average before the batch.
+        ``load_1min`` the 1-minute load average before the batch;
+        ``settings`` (dict) and ``label`` (:func:`settings_label`).
     """
     say = progress or (lambda msg: None)
     repeats = int(repeats)
@@ -387,16 +589,16 @@ def run_bench(
     nodes = [int(n) for n in nodes]
     rows = []
     for prob in (_problem(p) for p in problems):
-        values_by_nodes = {}
         prob_rows = []
-        for n in nodes:
+        for setting, n in ((st, n) for st in (settings if prob.solves else ({},)) for n in nodes):
             load = _load1()
-            scene, times, cpu, eqs = _timed_solves(prob, n, repeats)
+            scene, times, cpu, eqs = _timed_solves(prob, n, repeats, setting)
             eq = eqs[-1]
             values = prob.measure(eq)
-            values_by_nodes[n] = values
             row = {
                 "problem": prob.name,
+                "settings": dict(setting),
+                "label": settings_label(setting),
                 "nodes": n,
                 "repeats": repeats,
                 "median_s": float(statistics.median(times)),
@@ -420,7 +622,7 @@ def run_bench(
                 row["reference_kind"] = {q: prob.reference_kind for q in values}
             prob_rows.append(row)
             say(
-                f"bench {prob.name:12s} {n:5d} nodes: median {row['median_s']:.3f} s "
+                f"bench {prob.name:12s} {row['label']:24s} {n:5d} nodes: median {row['median_s']:.3f} s "
                 f"(min {row['min_s']:.3f}), {row['iterations']} iterations, "
                 f"converged {row['converged']}"
             )
@@ -605,17 +807,24 @@ def scaling(rows):
     Returns
     -------
     dict
-        problem -> {"time_exponent": a, "iteration_exponent": b}.
+        (problem, settings label) -> {"time_exponent": a, "iteration_exponent": b}.
     """
     out = {}
-    for name in dict.fromkeys(r["problem"] for r in rows):
-        rs = [r for r in rows if r["problem"] == name]
+    for key, rs in _groups(rows).items():
         n = [r["nodes"] for r in rs]
-        out[name] = {
+        out[key] = {
             "time_exponent": _fit_exponent(n, [r["median_s"] for r in rs]),
             "cpu_exponent": _fit_exponent(n, [r["cpu_median_s"] for r in rs]),
             "iteration_exponent": _fit_exponent(n, [r["iterations"] for r in rs]),
         }
+    return out
+
+
+def _groups(rows):
+    """Rows grouped by (problem, settings label), in order of appearance."""
+    out = {}
+    for r in rows:
+        out.setdefault((r["problem"], r.get("label", "default")), []).append(r)
     return out
 
 
@@ -637,13 +846,13 @@ def format_table(rows, target=TARGET_ERROR):
     """
     out = []
     fits = scaling(rows)
-    for name in dict.fromkeys(r["problem"] for r in rows):
-        rs = [r for r in rows if r["problem"] == name]
+    for (name, label), rs in _groups(rows).items():
         qs = list(rs[0]["values"])
         head = ["nodes", "median (s)", "min (s)", "CPU median (s)", "iterations", "evaluations", "converged", "load"]
         for q in qs:
             head += [_label(name, q), f"error {q}"]
-        out.append(f"### {name} ({rs[0]['repeats']} repeats)")
+        title = name if label == "default" else f"{name}, {label}"
+        out.append(f"### {title} ({rs[0]['repeats']} repeats)")
         out.append("")
         out.append("| " + " | ".join(head) + " |")
         out.append("|" + "|".join("---:" for _ in head) + "|")
@@ -672,7 +881,7 @@ def format_table(rows, target=TARGET_ERROR):
                 f"- reference solve at {info['nodes']} nodes (gtol {info['gtol']:g}): {info['wall_time_s']:.2f} s, "
                 f"{info['iterations']} iterations, converged {'yes' if info['converged'] else '**NO**'}; {vals}"
             )
-        f = fits[name]
+        f = fits[(name, label)]
         out.append(
             f"- fit over {rs[0]['nodes']}-{rs[-1]['nodes']} nodes: median time ~ N^{f['time_exponent']:.2f} "
             f"(CPU ~ N^{f['cpu_exponent']:.2f}), "
@@ -696,49 +905,63 @@ def format_table(rows, target=TARGET_ERROR):
 
 
 def plot_bench(rows, path):
-    """Log-log |error| against nodes and against median wall time, as PNG.
+    """Log-log panels as PNG: |error| against nodes and against median wall
+    time, iterations and energy evaluations against nodes.
 
-    Drawn on a :class:`matplotlib.figure.Figure` with an Agg canvas (no
-    pyplot). Returns the path written.
+    One line per problem, quantity and settings. Drawn on a
+    :class:`matplotlib.figure.Figure` with an Agg canvas (no pyplot).
+    Returns the path written.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
-    fig = Figure(figsize=(11, 4.5), layout="constrained")
+    fig = Figure(figsize=(12, 9), layout="constrained")
     FigureCanvasAgg(fig)
-    ax_n, ax_t = fig.subplots(1, 2)
-    markers = "osd^v<>"
+    (ax_n, ax_t), (ax_i, ax_e) = fig.subplots(2, 2)
+    markers = "osd^v<>phX*"
     k = 0
-    for name in dict.fromkeys(r["problem"] for r in rows):
-        rs = [r for r in rows if r["problem"] == name]
+    for (name, label), rs in _groups(rows).items():
+        tag = name if label == "default" else f"{name} [{label}]"
+        nodes = [r["nodes"] for r in rs]
         for q in rs[0]["values"]:
             err = numpy.array([abs(r["errors"][q]) for r in rs])
             err = numpy.where(err > 0, err, numpy.nan)
-            label = f"{name}: {q}"
-            style = dict(marker=markers[k % len(markers)], label=label)
-            ax_n.loglog([r["nodes"] for r in rs], err, **style)
+            style = dict(marker=markers[k % len(markers)], label=f"{tag}: {q}")
+            ax_n.loglog(nodes, err, **style)
             ax_t.loglog([r["median_s"] for r in rs], err, **style)
             k += 1
+        if any(r["iterations"] for r in rs):
+            ax_i.loglog(nodes, [max(r["iterations"], 1) for r in rs], marker="o", label=tag)
+            ax_e.loglog(nodes, [max(r["evaluations"], 1) for r in rs], marker="o", label=tag)
     for ax, xlabel in ((ax_n, "nodes"), (ax_t, "median wall time (s)")):
         ax.axhline(TARGET_ERROR, color="0.5", ls="--", lw=0.8)
+        ax.axhline(0.1 * TARGET_ERROR, color="0.5", ls="-.", lw=0.8)
         ax.set_xlabel(xlabel)
         ax.set_ylabel("|relative error|")
-        ax.grid(True, which="both", lw=0.3)
-    ax_t.axvline(1.0, color="0.5", ls=":", lw=0.8)
+    for ax, ylabel in ((ax_i, "iterations"), (ax_e, "energy + gradient evaluations")):
+        ax.set_xlabel("nodes")
+        ax.set_ylabel(ylabel)
     node_counts = sorted({r["nodes"] for r in rows})
-    ax_n.set_xticks(node_counts, [str(n) for n in node_counts])
-    ax_n.xaxis.set_minor_formatter(NullFormatter())
-    ax_n.legend(fontsize="small")
-    ax_n.set_title("error against nodes")
-    ax_t.set_title("error against time (dashed: 1%, dotted: 1 s)")
+    for ax in (ax_n, ax_i, ax_e):
+        ax.set_xticks(node_counts, [str(n) for n in node_counts])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    for ax in (ax_n, ax_t, ax_i, ax_e):
+        ax.grid(True, which="both", lw=0.3)
+    ax_t.axvline(0.3, color="0.5", ls=":", lw=0.8)
+    ax_n.legend(fontsize="x-small", ncol=2)
+    ax_i.legend(fontsize="x-small")
+    ax_n.set_title("error against nodes (dashed 1%, dash-dot 0.1%)")
+    ax_t.set_title("error against median wall time (dotted: 0.3 s)")
+    ax_i.set_title("minimiser iterations (all stages)")
+    ax_e.set_title("energy evaluations")
     path = Path(path)
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=110)
     return path
 
 
 def report(
-    problems=("tether", "bleb", "small_force"),
+    problems=DEFAULT_PROBLEMS,
     nodes=DEFAULT_NODES,
     repeats=DEFAULT_REPEATS,
     reference_nodes=DEFAULT_REFERENCE_NODES,
@@ -746,6 +969,7 @@ def report(
     plot=None,
     progress=_stderr,
     reference_gtol=DEFAULT_REFERENCE_GTOL,
+    settings=({},),
 ):
     """Machine facts, the runs and the tables as one markdown text.
 
@@ -753,7 +977,7 @@ def report(
     the load average after the last is appended. Returns (text, rows).
     """
     facts = machine_facts()
-    rows = run_bench(problems, nodes, repeats, reference_nodes, progress, reference_gtol)
+    rows = run_bench(problems, nodes, repeats, reference_nodes, progress, reference_gtol, settings)
     try:
         facts["load average (1, 5, 15 min) at end"] = "%.2f, %.2f, %.2f" % os.getloadavg()
     except OSError:  # pragma: no cover

@@ -5,6 +5,9 @@
     energymin plot OUTDIR [--x KEY] [--y KEY]
     energymin sweep SWEEP.toml [-o DIR] [--workers N] [--scheduler ADDRESS] [--quiet]
     energymin bench [--problems P,..] [--nodes N,..] [--repeats R] [--plot PNG] [--markdown MD]
+                    [--gtol G,..] [--history M,..] [--distribution D,..] [--method M,..]
+    energymin compare A B [--scene SCENE.toml] [--length-unit X] [--columns r,z] [--tolerance T] [--plot PNG] [--json FILE]
+    energymin bvp SCENE.toml [-o OUTDIR] [--nodes N] [--tol T] [--max-nodes M] [--edge energymin|paper] [--quiet]
 
 Exit codes: 0 done; 1 ran but did not converge; 2 bad input (the message
 names the file, the key and what is allowed, and nothing is written).
@@ -114,6 +117,39 @@ def _cmd_sweep(args):
     return EXIT_NOT_CONVERGED if failed else EXIT_OK
 
 
+def _bench_settings(args):
+    """The cartesian product of the solver-setting axes given, as dotted changes.
+
+    Each value is validated as the scene schema would (the message names the key).
+    """
+    import itertools
+
+    from .bench import tether
+    from .scene import SceneError, with_changes
+
+    axes = []
+    for opt, key, kind in (
+        ("gtol", "solver.gtol", float),
+        ("history", "solver.history", int),
+        ("distribution", "mesh.distribution", str),
+        ("method", "solver.method", str),
+    ):
+        raw = getattr(args, opt)
+        if raw:
+            try:
+                values = [kind(v.strip()) for v in raw.split(",") if v.strip()]
+            except ValueError:
+                raise ValueError(f"--{opt}: comma-separated {kind.__name__} values (got {raw!r})") from None
+            axes.append([(key, v) for v in values])
+    settings = [dict(combo) for combo in itertools.product(*axes)] if axes else [{}]
+    for st in settings:
+        try:
+            with_changes(tether(50), st)
+        except SceneError as exc:
+            raise ValueError(str(exc)) from None
+    return settings
+
+
 def _cmd_bench(args):
     from . import bench
 
@@ -130,17 +166,66 @@ def _cmd_bench(args):
             file=sys.stderr,
         )
         return EXIT_BAD_INPUT
+    try:
+        settings = _bench_settings(args)
+    except ValueError as exc:
+        print(f"energymin: bench: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    axes = "".join(
+        f" --{opt} {getattr(args, opt)}" for opt in ("gtol", "history", "distribution", "method")
+        if getattr(args, opt)
+    )
     command = (
         f"energymin bench --problems {','.join(problems)} --nodes {','.join(map(str, nodes))} "
         f"--repeats {args.repeats} --reference-nodes {args.reference_nodes} --reference-gtol {args.reference_gtol:g}"
+        + axes
     )
     text, rows = bench.report(
-        problems, nodes, args.repeats, args.reference_nodes, command, args.plot, reference_gtol=args.reference_gtol
+        problems, nodes, args.repeats, args.reference_nodes, command, args.plot,
+        reference_gtol=args.reference_gtol, settings=settings,
     )
     print(text)
     if args.markdown:
         Path(args.markdown).write_text(text)
     return EXIT_OK if all(r["converged"] for r in rows) else EXIT_NOT_CONVERGED
+
+
+def _cmd_compare(args):
+    from .compare import cli
+
+    return cli(args)
+
+
+def _cmd_bvp(args):
+    from .bvp import BvpError, check_static, run_bvp
+
+    scene = _load(args.scene, args.nodes)
+    try:
+        check_static(scene)
+    except BvpError as err:
+        print(f"energymin: bvp: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if not (args.tol > 0) or args.max_nodes < 10:
+        print(f"energymin: bvp: --tol must be > 0 (got {args.tol:g}), --max-nodes >= 10 (got {args.max_nodes})",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    outdir = Path(args.output) if args.output else Path(Path(args.scene).stem + "_bvp_out")
+    say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr))
+    say(f"energymin {__version__}: bvp {scene.name} (guess: {scene.mesh.nodes} nodes; tol {args.tol:g})")
+    res, summary = run_bvp(scene, outdir, tol=args.tol, max_nodes=args.max_nodes, edge=args.edge, progress=say)
+    say(
+        f"{'converged' if res.converged else 'NOT converged'}: {summary['bvp_mesh_nodes']} mesh nodes, "
+        f"residual {summary['bvp_residual']:.3g}, {summary['wall_time_s']:.2f} s; "
+        f"pole height {summary['pole_height']:.8g} nm, energy {summary['energy']['total']:.8g} pN nm"
+        + (f", pole force {summary['pole_force']:.8g} pN" if summary["pole_force"] is not None else "")
+    )
+    say(f"wrote {outdir}")
+    if not res.converged:
+        print(f"energymin: bvp: {scene.name} did not converge: {res.message} "
+              f"(max residual {summary['bvp_residual']:.3g}, {summary['bvp_mesh_nodes']} mesh nodes; "
+              f"try a larger --max-nodes or a looser --tol)", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
 
 
 def build_parser():
@@ -176,14 +261,46 @@ def build_parser():
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("bench", help="time reference problems against node count; print a markdown table")
-    p.add_argument("--problems", default="tether,bleb,small_force", help="comma-separated (default: all)")
+    p.add_argument(
+        "--problems", default="tether,small_force,confined_force,bleb,bud,sphere,cylinder",
+        help="comma-separated (default: all)",
+    )
     p.add_argument("--nodes", default="50,100,200,400,800", help="comma-separated node counts")
     p.add_argument("--repeats", type=int, default=5, help="fresh solves per node count (default 5)")
     p.add_argument("--reference-nodes", type=int, default=1600, help="fine reference without a closed form")
     p.add_argument("--reference-gtol", type=float, default=1e-8, help="solver.gtol of the reference solves")
     p.add_argument("--plot", help="write error vs nodes / time (PNG)")
     p.add_argument("--markdown", help="also write the table to this file")
+    p.add_argument("--gtol", help="solver.gtol values to compare (comma-separated)")
+    p.add_argument("--history", help="solver.history (L-BFGS memory) values to compare")
+    p.add_argument("--distribution", help="mesh.distribution values to compare (adaptive,uniform)")
+    p.add_argument("--method", help="solver.method values to compare (lbfgs,trust-krylov)")
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("compare", help="compare two profiles (run folders or other codes' files)")
+    p.add_argument("a", metavar="A", help="run folder or profile file (CSV / text)")
+    p.add_argument("b", metavar="B", help="run folder or profile file (CSV / text)")
+    p.add_argument("--scene", help="scene (TOML) whose energy both are evaluated with (default: a run folder's)")
+    p.add_argument("--length-unit", type=float, metavar="X", help="nm per length unit of both inputs")
+    p.add_argument("--length-unit-a", type=float, metavar="X", help="nm per length unit of A")
+    p.add_argument("--length-unit-b", type=float, metavar="Y", help="nm per length unit of B")
+    p.add_argument("--columns", help="the files' column names in order, e.g. s,r,z (_ skips one; default: header, else r,z)")
+    p.add_argument("--tolerance", type=float, metavar="T",
+                   help="exit 1 when pole height, normal distance / z_max or energy differ by more (relative)")
+    p.add_argument("--plot", metavar="FILE.png", help="overlay the two profiles (PNG)")
+    p.add_argument("--json", metavar="FILE", help="write the numbers as JSON")
+    p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("bvp", help="solve a static scene's shape equations (scipy solve_bvp) from the energymin shape")
+    p.add_argument("scene", help="scene file (TOML), static (no [time])")
+    p.add_argument("-o", "--output", help="output folder (default: <scene>_bvp_out)")
+    p.add_argument("--nodes", type=int, help="override mesh.nodes of the energymin guess")
+    p.add_argument("--tol", type=float, default=1e-6, help="solve_bvp relative residual tolerance (default 1e-6)")
+    p.add_argument("--max-nodes", type=int, default=100000, help="largest collocation mesh (default 100000)")
+    p.add_argument("--edge", choices=("energymin", "paper"), default="energymin",
+                   help="edge condition: energymin's natural one (default) or the paper's lambda(S) = lambda0")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=_cmd_bvp)
     return parser
 
 

@@ -1,0 +1,917 @@
+"""Compare two axisymmetric profiles: ``energymin compare A B``.
+
+A and B are energymin output folders (``energymin run`` or ``energymin bvp``:
+``summary.json`` and ``profile.csv``) or profile files written by other codes
+(CSV or whitespace-separated text, with or without a header).  The
+comparison reports
+
+* the pole height of each and their difference (absolute and relative),
+* the maximum normal distance between the two profiles (the symmetric
+  distance between the polylines) and the same relative to z_max,
+* the neck radius of each (None without an overhang) and the difference,
+* the energy of each profile evaluated by energymin's discrete energy for
+  one scene, term by term, and the patch area of each.
+
+See docs/compare.md for the formats, the rules on columns, order and units,
+and exactly how the energy of a foreign profile is evaluated.
+
+Python API (used by :mod:`energymin.bvp` too): :func:`read_profile`,
+:func:`max_normal_distance`, :func:`discrete_energy`, :func:`compare_runs`,
+:func:`format_table`, :func:`plot_compare`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy
+
+from . import analytic, model
+from . import io as _io
+from .equilibrium import neck_radius
+from .fields import CoatStep, MaterialField, ScaledCoat, UniformField
+from .profile import angles_from_points, build_profile
+from .units import KBT
+
+__all__ = [
+    "CompareInputError",
+    "ProfileData",
+    "read_profile",
+    "max_normal_distance",
+    "discrete_energy",
+    "compare_runs",
+    "exceeded",
+    "format_table",
+    "plot_compare",
+    "KNOWN_COLUMNS",
+    "DEFAULT_COLUMNS",
+]
+
+#: Column names :func:`read_profile` uses (case-insensitive); others are ignored.
+KNOWN_COLUMNS = ("s", "r", "z", "psi", "phi", "C")
+#: Column order of a header-less file when ``columns`` is not given.
+DEFAULT_COLUMNS = ("r", "z")
+#: Names in ``columns`` that mark a column to skip.
+SKIP_NAMES = ("_", "-", "")
+#: Pairs (points x segments) per chunk of the brute-force distance.
+_CHUNK_PAIRS = 2_000_000
+#: Above this many pairs the distance uses a k-d tree on subdivided segments.
+_BRUTE_MAX_PAIRS = 40_000_000
+
+
+class CompareInputError(ValueError):
+    """Bad input to a comparison: an unreadable file, a missing column, a bad option.
+
+    The message names the file (or option) and what was wrong.
+    """
+
+
+@dataclass(frozen=True)
+class ProfileData:
+    """A profile read from a run folder or a foreign file, in nm, pole first.
+
+    Attributes
+    ----------
+    s : (n,) float
+        Arclength from the pole, nm (the file's column, or the cumulative
+        polyline length when absent).
+    r, z : (n,) float
+        Node coordinates, nm; z outward (+z away from the cortex).
+    psi : (n,) float
+        Tangent angle at the nodes, rad (the file's column, or recomputed
+        from r, z as energymin defines it: the mean of the two adjacent
+        segment angles, 0 at the pole and at the edge).
+    phi : (n,) float or None
+        Bound-linker fraction at the nodes, when the input has it.
+    source : str
+        The path read.
+    C : (n,) float or None
+        Spontaneous curvature at the nodes, 1/nm, when the input has it.
+    scene : dict or None
+        ``summary.json["scene"]`` of a run folder.
+    summary : dict or None
+        The whole ``summary.json`` of a run folder.
+    notes : tuple of str
+        What was done to the input (reversed, converted, ...).
+    """
+
+    s: numpy.ndarray
+    r: numpy.ndarray
+    z: numpy.ndarray
+    psi: numpy.ndarray
+    phi: numpy.ndarray | None
+    source: str
+    C: numpy.ndarray | None = None
+    scene: dict | None = None
+    summary: dict | None = None
+    notes: tuple = field(default_factory=tuple)
+
+    @property
+    def n(self):
+        """Number of nodes."""
+        return self.r.size
+
+
+# --------------------------------------------------------------------------------------
+# Reading
+# --------------------------------------------------------------------------------------
+def _parse_columns_option(columns, where="--columns"):
+    """Normalise a column list ("r,z" or a sequence) to lower-case names."""
+    if columns is None:
+        return None
+    if isinstance(columns, str):
+        names = [c.strip() for c in columns.split(",")]
+    else:
+        names = [str(c).strip() for c in columns]
+    names = [c if c in SKIP_NAMES else c.lower() for c in names]
+    known = {k.lower() for k in KNOWN_COLUMNS}
+    used = [c for c in names if c not in SKIP_NAMES]
+    bad = [c for c in used if c not in known]
+    if bad:
+        raise CompareInputError(
+            f"{where}: unknown column name(s) {bad}; allowed: {', '.join(KNOWN_COLUMNS)} "
+            f"or _ to skip a column"
+        )
+    if len(set(used)) != len(used):
+        raise CompareInputError(f"{where}: a column is named twice in {columns!r}")
+    for need in ("r", "z"):
+        if need not in used:
+            raise CompareInputError(f"{where}: must name the {need} column (got {columns!r})")
+    return names
+
+
+def _is_number(token):
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+_UNIT = re.compile(r"\s*[\(\[][^\)\]]*[\)\]]")
+
+
+def _header_names(line, comma):
+    """Lower-case column names of a header line; unit suffixes "(nm)", "[nm]" dropped."""
+    line = _UNIT.sub("", line)
+    tokens = _split(line, comma) if comma else line.split()
+    return [t.strip().strip('"').strip("'").lower() for t in tokens]
+
+
+def _split(line, comma):
+    if comma:
+        return [t.strip() for t in line.split(",")]
+    return line.split()
+
+
+def _read_table(path, columns):
+    """Read a text/CSV table: dict of lower-case column name -> (n,) float."""
+    try:
+        with open(path, encoding="utf-8-sig") as fh:
+            lines = fh.read().splitlines()
+    except FileNotFoundError:
+        raise CompareInputError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise CompareInputError(f"{path}: is a folder but not an energymin run folder "
+                                f"(no summary.json and profile.csv)") from None
+    except UnicodeDecodeError:
+        raise CompareInputError(f"{path}: not a text file (not UTF-8)") from None
+    except OSError as exc:
+        raise CompareInputError(f"{path}: cannot read: {exc.strerror}") from None
+
+    comments = []  # comment lines before the first data line
+    data = []  # (lineno, text)
+    for lineno, raw in enumerate(lines, start=1):
+        text = raw.strip()
+        if not text:
+            continue
+        if text[0] in "#%":
+            if not data:
+                comments.append(text.lstrip("#%").strip())
+            continue
+        data.append((lineno, text))
+    if not data:
+        raise CompareInputError(f"{path}: no data rows")
+    comma = "," in data[0][1]
+
+    header = None
+    first = _split(data[0][1], comma)
+    if not all(_is_number(t) for t in first if t != ""):
+        header = _header_names(data[0][1], comma)
+        data = data[1:]
+    elif comments:
+        # numpy.savetxt(header=...) and MATLAB scripts write '# r z' / '% r,z'.
+        cand = [t for t in _header_names(comments[-1], "," in comments[-1]) if t]
+        if cand and "r" in cand and "z" in cand and not any(_is_number(t) for t in cand):
+            header = cand
+    if not data:
+        raise CompareInputError(f"{path}: a header but no data rows")
+
+    rows = []
+    width = None
+    for lineno, text in data:
+        fields = _split(text, comma)
+        if width is None:
+            width = len(fields)
+        elif len(fields) != width:
+            raise CompareInputError(f"{path}, line {lineno}: {len(fields)} fields, expected {width}")
+        try:
+            rows.append([math.nan if t == "" else float(t) for t in fields])
+        except ValueError:
+            raise CompareInputError(f"{path}, line {lineno}: a field is not a number: {text!r}") from None
+    table = numpy.array(rows, dtype=float)
+
+    if columns is not None:
+        names = columns
+        if len(names) > width:
+            raise CompareInputError(
+                f"{path}: --columns names {len(names)} columns, the file has {width}"
+            )
+    elif header is not None:
+        names = header
+        if len(names) != width:
+            raise CompareInputError(f"{path}: the header names {len(names)} columns, the rows have {width}")
+        for need in ("r", "z"):
+            if need not in names:
+                raise CompareInputError(
+                    f"{path}: missing column {need!r} (header: {', '.join(names)}); "
+                    f"name the columns with --columns"
+                )
+    else:
+        names = list(DEFAULT_COLUMNS)
+        if width < len(names):
+            raise CompareInputError(
+                f"{path}: {width} column(s) and no header; need at least r and z "
+                f"(default order {','.join(DEFAULT_COLUMNS)}, or give --columns)"
+            )
+    out = {}
+    for j, name in enumerate(names):
+        if name in SKIP_NAMES or name in out:
+            continue
+        out[name] = table[:, j]
+    return out
+
+
+def _node_angles(psi_seg):
+    """energymin's node angles from segment angles: (m,) -> (m+1,), 0 at both ends."""
+    mid = 0.5 * (psi_seg[:-1] + psi_seg[1:])
+    return numpy.concatenate([[0.0], mid, [0.0]])
+
+
+def read_profile(path, length_unit=1.0, columns=None):
+    """Read a profile from a run folder or a profile file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An energymin output folder (``profile.csv`` and ``summary.json``),
+        or a CSV / whitespace-separated text file.  Lines starting with '#'
+        or '%' are comments; the header is the first non-comment line when
+        it is not numeric, else the last comment line before the data when
+        it names r and z (numpy.savetxt, MATLAB).  Names are
+        case-insensitive; s, r, z, psi, phi and C are used, r and z are
+        required, other columns are ignored.
+    length_unit : float
+        nm per unit of length in the input: r, z and s are multiplied by it
+        (e.g. a non-dimensional BVP solution in units of R = 200 nm:
+        ``length_unit=200``).  psi and phi are untouched; C is divided by it.
+    columns : str or sequence of str, optional
+        Names of the file's columns in order ("s,r,z" or ["r", "z"]; "_"
+        skips a column).  Overrides any header.  A file with no header and
+        no ``columns`` is read as r, z (then ignored columns).  Not used for
+        run folders.
+
+    Returns
+    -------
+    ProfileData
+        Arrays (n,) from the pole (the end with the smaller r) to the edge;
+        a profile given edge first is reversed (and its s re-measured from
+        the pole).
+
+    Raises
+    ------
+    CompareInputError
+        Unreadable file, missing r or z column, too few rows, NaN in r or z,
+        negative r, a bad ``length_unit`` or ``columns``.
+    """
+    source = os.fspath(path)
+    try:
+        length_unit = float(length_unit)
+    except (TypeError, ValueError):
+        raise CompareInputError(f"{source}: length unit {length_unit!r} is not a number") from None
+    if not (math.isfinite(length_unit) and length_unit > 0):
+        raise CompareInputError(f"{source}: length unit must be a finite number > 0 (got {length_unit})")
+    names = _parse_columns_option(columns)
+    notes = []
+    scene = summary = None
+    p = Path(source)
+    if p.is_dir():
+        try:
+            run = _io.read_run(p)
+        except (FileNotFoundError, ValueError) as exc:
+            raise CompareInputError(str(exc)) from None
+        scene = run.scene or None
+        summary = run.summary
+        cols = {k.lower(): numpy.asarray(v, float) for k, v in run.profile.items()}
+        for need in ("r", "z"):
+            if need not in cols:
+                raise CompareInputError(f"{p / _io.PROFILE_FILE}: missing column {need!r}")
+    else:
+        cols = _read_table(source, names)
+    r = numpy.asarray(cols["r"], float)
+    z = numpy.asarray(cols["z"], float)
+    if r.size < 3:
+        raise CompareInputError(f"{source}: {r.size} rows; a profile needs at least 3 nodes")
+    if not (numpy.all(numpy.isfinite(r)) and numpy.all(numpy.isfinite(z))):
+        raise CompareInputError(f"{source}: r and z must be finite numbers on every row")
+    if numpy.any(r < 0):
+        raise CompareInputError(f"{source}: negative r (min {r.min():g}); r is the distance from the axis")
+
+    def col(name):
+        v = cols.get(name)
+        if v is None:
+            return None
+        v = numpy.asarray(v, float)
+        return None if numpy.all(numpy.isnan(v)) else v
+
+    s, psi, phi, C = col("s"), col("psi"), col("phi"), col("c")
+    if r[-1] < r[0]:
+        r, z = r[::-1], z[::-1]
+        s = None if s is None else s[::-1]
+        psi = None if psi is None else psi[::-1]
+        phi = None if phi is None else phi[::-1]
+        C = None if C is None else C[::-1]
+        notes.append("given edge to pole: reversed")
+    if length_unit != 1.0:
+        r, z = r * length_unit, z * length_unit
+        s = None if s is None else s * length_unit
+        C = None if C is None else C / length_unit
+        notes.append(f"lengths multiplied by {length_unit:g} nm")
+    seg = numpy.hypot(numpy.diff(r), numpy.diff(z))
+    if s is None:
+        s = numpy.concatenate([[0.0], numpy.cumsum(seg)])
+    else:
+        s = numpy.abs(s - s[0])
+    if psi is None:
+        # Node angles of the distinct nodes; a repeated node takes its twin's.
+        distinct = numpy.flatnonzero(numpy.concatenate([[True], seg > 0]))
+        seg_psi = numpy.unwrap(numpy.arctan2(numpy.diff(z[distinct]), numpy.diff(r[distinct])))
+        owner = numpy.cumsum(numpy.concatenate([[True], seg > 0])) - 1
+        psi = _node_angles(seg_psi)[owner] if distinct.size > 1 else numpy.zeros(r.shape)
+        notes.append("psi recomputed from r, z")
+    return ProfileData(
+        s=numpy.ascontiguousarray(s), r=numpy.ascontiguousarray(r), z=numpy.ascontiguousarray(z),
+        psi=numpy.ascontiguousarray(psi), phi=None if phi is None else numpy.ascontiguousarray(phi),
+        source=source, C=None if C is None else numpy.ascontiguousarray(C),
+        scene=scene, summary=summary, notes=tuple(notes),
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Distance between polylines
+# --------------------------------------------------------------------------------------
+def _points_to_segments_brute(px, py, ax, ay):
+    """Distance of each point to the nearest segment of a polyline, chunked: (m,)."""
+    x0, y0 = ax[:-1], ay[:-1]
+    dx, dy = numpy.diff(ax), numpy.diff(ay)
+    len2 = dx * dx + dy * dy
+    len2 = numpy.where(len2 > 0, len2, 1.0)  # a zero-length segment: t = 0, its endpoint
+    out = numpy.empty(px.size)
+    rows = max(1, _CHUNK_PAIRS // max(1, dx.size))
+    for i in range(0, px.size, rows):
+        qx = px[i:i + rows, None] - x0
+        qy = py[i:i + rows, None] - y0
+        t = numpy.clip((qx * dx + qy * dy) / len2, 0.0, 1.0)
+        ex, ey = qx - t * dx, qy - t * dy
+        out[i:i + rows] = numpy.sqrt(numpy.min(ex * ex + ey * ey, axis=1))
+    return out
+
+
+def _points_to_segments_tree(px, py, ax, ay):
+    """The same as :func:`_points_to_segments_brute`, with a k-d tree: (m,).
+
+    Segments are split into collinear pieces no longer than ``L0`` (which
+    leaves the polyline unchanged); a piece within distance d of a point has
+    its midpoint within d + L0/2, and the nearest piece midpoint bounds d
+    from above, so the pieces in that ball are exactly the candidates.
+    """
+    from scipy.spatial import cKDTree
+
+    dx, dy = numpy.diff(ax), numpy.diff(ay)
+    L = numpy.hypot(dx, dy)
+    positive = L[L > 0]
+    if positive.size == 0:
+        return numpy.hypot(px - ax[0], py - ay[0])
+    L0 = max(float(numpy.median(positive)), float(L.sum()) / (8.0 * L.size))
+    pieces = numpy.maximum(1, numpy.ceil(L / L0).astype(int))
+    seg = numpy.repeat(numpy.arange(L.size), pieces)
+    first = numpy.concatenate([[0], numpy.cumsum(pieces)[:-1]])
+    k = numpy.arange(seg.size) - numpy.repeat(first, pieces)
+    f0 = k / pieces[seg]
+    f1 = (k + 1) / pieces[seg]
+    x0 = ax[seg] + f0 * dx[seg]
+    y0 = ay[seg] + f0 * dy[seg]
+    sx = (f1 - f0) * dx[seg]
+    sy = (f1 - f0) * dy[seg]
+    half = 0.5 * numpy.hypot(sx, sy)
+    tree = cKDTree(numpy.column_stack([x0 + 0.5 * sx, y0 + 0.5 * sy]))
+    pts = numpy.column_stack([px, py])
+    d_mid, _ = tree.query(pts)
+    radius = d_mid + half.max() * (1.0 + 1e-12) + 1e-300
+    balls = tree.query_ball_point(pts, radius)
+    counts = numpy.fromiter((len(b) for b in balls), int, count=len(balls))
+    j = numpy.fromiter((i for b in balls for i in b), int, count=int(counts.sum()))
+    owner = numpy.repeat(numpy.arange(px.size), counts)
+    len2 = sx[j] ** 2 + sy[j] ** 2
+    len2 = numpy.where(len2 > 0, len2, 1.0)
+    qx, qy = px[owner] - x0[j], py[owner] - y0[j]
+    t = numpy.clip((qx * sx[j] + qy * sy[j]) / len2, 0.0, 1.0)
+    d2 = (qx - t * sx[j]) ** 2 + (qy - t * sy[j]) ** 2
+    best = numpy.full(px.size, numpy.inf)
+    numpy.minimum.at(best, owner, d2)
+    return numpy.sqrt(best)
+
+
+def _points_to_polyline(px, py, ax, ay, method="auto"):
+    if method == "brute" or (method == "auto" and px.size * (ax.size - 1) <= _BRUTE_MAX_PAIRS):
+        return _points_to_segments_brute(px, py, ax, ay)
+    return _points_to_segments_tree(px, py, ax, ay)
+
+
+def max_normal_distance(ra, za, rb, zb, method="auto"):
+    """Symmetric distance between two polylines (the Hausdorff distance), nm.
+
+    For each vertex of one profile, the distance to the nearest point on the
+    other's segments; the largest over the vertices of both.  It is the
+    largest gap normal to either profile (at a vertex, the nearest point on
+    the other curve is reached along that curve's normal, or at its end).
+
+    Parameters
+    ----------
+    ra, za : (m,) float
+        Nodes of profile A, nm.
+    rb, zb : (k,) float
+        Nodes of profile B, nm.
+    method : {"auto", "brute", "tree"}
+        "brute": all vertex-segment pairs, vectorised in chunks of about
+        2e6 pairs; "tree": a k-d tree on subdivided segments (exact as
+        well), for large inputs; "auto" takes the tree above 4e7 pairs.
+
+    Returns
+    -------
+    float
+    """
+    ra, za, rb, zb = (numpy.asarray(v, float).ravel() for v in (ra, za, rb, zb))
+    if ra.size != za.size or rb.size != zb.size:
+        raise ValueError("r and z of a profile must have the same length")
+    if ra.size < 2 or rb.size < 2:
+        raise ValueError("each profile needs at least two nodes")
+    d_ab = _points_to_polyline(ra, za, rb, zb, method)
+    d_ba = _points_to_polyline(rb, zb, ra, za, method)
+    return float(max(d_ab.max(), d_ba.max()))
+
+
+# --------------------------------------------------------------------------------------
+# Discrete energy
+# --------------------------------------------------------------------------------------
+def _as_scene(scene):
+    from .scene import Scene, load_scene, scene_from_dict
+
+    if scene is None or isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, Mapping):
+        return scene_from_dict(scene)
+    return load_scene(scene)
+
+
+def _polyline(r, z):
+    """The nodes energymin evaluates: pole on the axis, no repeated nodes.
+
+    Returns ``idx`` ((m,) indices of the input nodes used, -1 for an added
+    pole node), the node arrays r, z ((m,)), and notes (list of str).
+    """
+    r = numpy.asarray(r, float)
+    z = numpy.asarray(z, float)
+    notes = []
+    idx = numpy.arange(r.size)
+    seg = numpy.hypot(numpy.diff(r), numpy.diff(z))
+    if numpy.any(seg <= 0):
+        keep = numpy.concatenate([[True], seg > 0])
+        notes.append(f"{int((~keep).sum())} repeated node(s) dropped")
+        idx, r, z = idx[keep], r[keep], z[keep]
+    if r[0] > 0:
+        notes.append(f"pole node (0, z[0]) added: the profile starts at r = {r[0]:.3g} nm")
+        idx = numpy.concatenate([[-1], idx])
+        r = numpy.concatenate([[0.0], r])
+        z = numpy.concatenate([[z[0]], z])
+    return idx, r, z, notes
+
+
+def _phi_field(scene, prof, phi_nodes):
+    """The linker field on the area coordinate of ``prof``, and how it was chosen."""
+    lk = scene.linkers
+    if phi_nodes is not None:
+        if hasattr(phi_nodes, "at"):
+            return phi_nodes, "phi: given field"
+        return _nodal_field(prof, phi_nodes), "phi: the profile's phi column on the area coordinate"
+    if lk.phi is not None and scene.time is None:
+        return UniformField(lk.phi), "phi: the scene's fixed phi"
+    values = analytic.phi_eq(numpy.asarray(prof.z, float), lk.stiffness, lk.bond_length, lk.zeta, KBT)
+    return _nodal_field(prof, values), "phi: the scene's steady state phi_eq(z) at the nodes"
+
+
+def _nodal_field(prof, values):
+    """A field on the area coordinate equal to ``values`` ((n,)) at the nodes.
+
+    Nodes that share an area coordinate (a segment along the axis) keep the
+    first value.
+    """
+    a = numpy.asarray(prof.a_node, float)
+    first = numpy.concatenate([[True], numpy.diff(a) > 0])
+    return MaterialField(a[first], numpy.asarray(values, float)[first])
+
+
+def _coat(scene, prof, C_nodes):
+    """The spontaneous-curvature field for ``scene``, and a note."""
+    coat = model.coat_of(scene)
+    if coat is not None or scene.curvature is None:
+        return coat, None
+    # Kinetics: C = g(a) sigma(a) on the coat, g = gamma [PS] from the run.
+    if C_nodes is None:
+        return None, "C: the scene's C follows the PS kinetics and the profile has no C column: C = 0"
+    c = scene.curvature
+    step = CoatStep(1.0, c.area, c.edge_width)
+    sigma = numpy.asarray(step.at(prof.a_node), float)
+    with numpy.errstate(divide="ignore", invalid="ignore"):
+        g = numpy.where(sigma > 1e-300, numpy.asarray(C_nodes, float) / sigma, 0.0)
+    g = numpy.nan_to_num(g)
+    return ScaledCoat(step, _nodal_field(prof, g)), "C: the profile's C column (g = C / coat step)"
+
+
+def _energy_and_profile(scene, r, z, phi=None, C=None):
+    idx, rr, zz, notes = _polyline(r, z)
+    psi, lengths = angles_from_points(rr, zz)
+    prof = build_profile(psi, lengths)
+    if abs(zz[-1]) > 1e-9 * max(float(numpy.max(numpy.abs(zz))), float(rr[-1]), 1e-300):
+        notes.append(f"edge at z = {zz[-1]:.4g} nm, not on the cortex plane: heights taken relative to the edge")
+
+    def on_nodes(v):
+        if v is None or hasattr(v, "at"):
+            return v
+        v = numpy.asarray(v, float)
+        if v.shape != numpy.asarray(r).shape:
+            raise ValueError(f"field has shape {v.shape}, the profile has {numpy.asarray(r).shape}")
+        v = v[numpy.maximum(idx, 0)]
+        return None if numpy.any(numpy.isnan(v)) else v
+
+    terms = {}
+    term_notes = []
+    if scene is not None:
+        coat, note = _coat(scene, prof, on_nodes(C))
+        if note:
+            term_notes.append(note)
+        phi_field = None
+        if scene.linkers is not None:
+            phi_field, note = _phi_field(scene, prof, on_nodes(phi))
+            term_notes.append(note)
+        terms = model.build_terms(scene, phi=phi_field, coat=coat)
+        terms.pop("pole", None)  # pole-height control: a constraint, not physical energy
+    parts = {name: float(fn(prof)) for name, fn in terms.items()}
+    parts["total"] = float(sum(parts.values()))
+    return parts, prof, notes + term_notes
+
+
+def discrete_energy(scene, r, z, phi=None, C=None):
+    """energymin's discrete energy of a polyline profile, term by term.
+
+    The polyline is evaluated as it is: its segment angles and lengths
+    (:func:`~energymin.profile.angles_from_points`) make the
+    :class:`~energymin.profile.Profile` (:func:`~energymin.profile.build_profile`,
+    edge on z = 0), and each physical term of the scene
+    (:func:`energymin.model.build_terms`: bending, tension, pressure,
+    force, linkers; never the pole-height constraint) is evaluated on it.
+    The segment lengths are the polyline's own, not rescaled to the scene's
+    area, so a profile whose patch area differs from ``membrane.area`` is
+    evaluated faithfully (report the area next to it).  A pole node
+    (0, z[0]) is added when the profile does not start on the axis, and
+    repeated nodes are dropped.
+
+    Parameters
+    ----------
+    scene : Scene, scene dict, or path to a scene file
+    r, z : (n,) float
+        Nodes from the pole to the edge, nm.
+    phi : (n,) float, field with ``at(a)``, or None
+        Bound-linker fraction at the nodes (interpolated on the area
+        coordinate).  None: the scene's fixed phi, else its steady state
+        phi_eq(z) at the nodes.  Unused without linkers.
+    C : (n,) float or None
+        Spontaneous curvature at the nodes, 1/nm, used only when the scene's
+        C follows the PS kinetics (``curvature.value`` unset); otherwise the
+        scene's coat step is used.
+
+    Returns
+    -------
+    dict
+        Energy of each term ("bending", "tension", and "pressure", "force",
+        "linkers" when the scene has them) and "total", pN nm.
+    """
+    scene = _as_scene(scene)
+    if scene is None:
+        raise ValueError("discrete_energy needs a scene")
+    parts, _, _ = _energy_and_profile(scene, r, z, phi, C)
+    return parts
+
+
+# --------------------------------------------------------------------------------------
+# Comparison
+# --------------------------------------------------------------------------------------
+def _rel(a, b):
+    """(b - a) / max(|a|, |b|); 0 when both are 0; None when either is None."""
+    if a is None or b is None:
+        return None
+    scale = max(abs(a), abs(b))
+    return 0.0 if scale == 0 else (b - a) / scale
+
+
+def _segment_angles(p):
+    _, rr, zz, _ = _polyline(p.r, p.z)
+    psi, _ = angles_from_points(rr, zz)
+    return rr, psi
+
+
+def compare_runs(a, b, scene=None, length_unit_a=1.0, length_unit_b=1.0, columns=None):
+    """Compare two profiles: heights, distance, neck radius, energy.
+
+    Parameters
+    ----------
+    a, b : path or ProfileData
+        Run folders or profile files (see :func:`read_profile`), or profiles
+        already read.
+    scene : Scene, scene dict, path to a scene file, or None
+        The scene whose discrete energy both profiles are evaluated with.
+        None: the scene of A's run folder, else B's; with neither, the
+        energies are None and a note says so.
+    length_unit_a, length_unit_b : float
+        nm per length unit of each input (ignored for ProfileData inputs).
+    columns : str or sequence, optional
+        Column names of header-less (or mislabelled) files, for both inputs.
+
+    Returns
+    -------
+    dict
+        ``a``, ``b`` (sources); ``pole_height_a``, ``pole_height_b`` (z at the
+        pole, nm), ``pole_height_diff`` (b - a, nm), ``pole_height_rel_diff``
+        ((b - a) / max(|a|, |b|)); ``z_max_a``, ``z_max_b`` (nm);
+        ``max_normal_distance`` (nm) and ``max_normal_distance_rel`` (over
+        max(|z_max_a|, |z_max_b|)); ``neck_radius_a``, ``neck_radius_b``
+        (nm or None without an overhang), ``neck_radius_diff`` (b - a or
+        None); ``energy_a``, ``energy_b`` (dicts of pN nm per term and
+        "total", or None), ``energy_diff`` (dict b - a per term),
+        ``energy_rel_diff`` ((E_b - E_a) total over the larger of the two sums
+        of |term|, or None); ``area_a``, ``area_b`` (nm^2, the polylines'
+        revolved areas), ``scene_area`` and ``area_rel_mismatch_a`` /
+        ``_b`` ((area - scene area) / scene area) when there is a scene;
+        ``nodes_a``, ``nodes_b``; ``scene`` (its name or None) and
+        ``notes`` (list of str).
+    """
+    pa = a if isinstance(a, ProfileData) else read_profile(a, length_unit_a, columns)
+    pb = b if isinstance(b, ProfileData) else read_profile(b, length_unit_b, columns)
+    notes = [f"A: {n}" for n in pa.notes] + [f"B: {n}" for n in pb.notes]
+    sc = _as_scene(scene)
+    scene_from = "--scene" if sc is not None else None
+    if sc is None:
+        from .scene import scene_from_dict
+
+        for label, p in (("A", pa), ("B", pb)):
+            if p.scene:
+                sc = scene_from_dict(p.scene, source=f"{p.source}/summary.json[scene]")
+                scene_from = f"the scene of {label} ({p.source})"
+                break
+    out: dict[str, Any] = {"a": pa.source, "b": pb.source, "scene": None if sc is None else sc.name}
+    out["pole_height_a"] = float(pa.z[0])
+    out["pole_height_b"] = float(pb.z[0])
+    out["pole_height_diff"] = out["pole_height_b"] - out["pole_height_a"]
+    out["pole_height_rel_diff"] = _rel(out["pole_height_a"], out["pole_height_b"])
+    out["z_max_a"] = float(numpy.max(pa.z))
+    out["z_max_b"] = float(numpy.max(pb.z))
+    d = max_normal_distance(pa.r, pa.z, pb.r, pb.z)
+    scale = max(abs(out["z_max_a"]), abs(out["z_max_b"]))
+    out["max_normal_distance"] = d
+    out["max_normal_distance_rel"] = d / scale if scale > 0 else None
+    necks = []
+    for p in (pa, pb):
+        rr, psi = _segment_angles(p)
+        necks.append(neck_radius(rr, psi))
+    out["neck_radius_a"], out["neck_radius_b"] = necks
+    out["neck_radius_diff"] = None if None in necks else necks[1] - necks[0]
+
+    energies, areas = [], []
+    for label, p in (("A", pa), ("B", pb)):
+        parts, prof, enotes = _energy_and_profile(sc, p.r, p.z, p.phi, p.C)
+        areas.append(float(prof.area))
+        energies.append(parts if sc is not None else None)
+        notes.extend(f"{label}: {n}" for n in enotes)
+    out["energy_a"], out["energy_b"] = energies
+    if sc is not None:
+        ea, eb = energies
+        out["energy_diff"] = {k: eb[k] - ea[k] for k in ea if k in eb}
+        mag = max(sum(abs(v) for k, v in e.items() if k != "total") for e in energies)
+        out["energy_rel_diff"] = 0.0 if mag == 0 else (eb["total"] - ea["total"]) / mag
+        notes.insert(0, f"energies: energymin's discrete energy for scene {sc.name!r} ({scene_from})")
+    else:
+        out["energy_diff"] = None
+        out["energy_rel_diff"] = None
+        notes.insert(0, "energies omitted: no scene (give --scene, or compare a run folder)")
+    out["area_a"], out["area_b"] = areas
+    if sc is not None:
+        A0 = float(sc.membrane.area)
+        out["scene_area"] = A0
+        out["area_rel_mismatch_a"] = (areas[0] - A0) / A0
+        out["area_rel_mismatch_b"] = (areas[1] - A0) / A0
+    else:
+        out["scene_area"] = out["area_rel_mismatch_a"] = out["area_rel_mismatch_b"] = None
+    out["nodes_a"], out["nodes_b"] = pa.n, pb.n
+    out["notes"] = notes
+    return out
+
+
+def exceeded(result, tolerance):
+    """The checks of ``result`` beyond a relative ``tolerance``: list of str.
+
+    Checked: |pole_height_rel_diff|, max_normal_distance_rel and
+    |energy_rel_diff| (the last when there are energies).
+    """
+    bad = []
+    for key in ("pole_height_rel_diff", "max_normal_distance_rel", "energy_rel_diff"):
+        v = result.get(key)
+        if v is not None and abs(v) > tolerance:
+            bad.append(f"{key} = {abs(v):.3g} > {tolerance:g}")
+    return bad
+
+
+# --------------------------------------------------------------------------------------
+# Output
+# --------------------------------------------------------------------------------------
+def _f(v, fmt=".6g"):
+    if v is None:
+        return "-"
+    return format(v, fmt)
+
+
+def format_table(result):
+    """A readable text table of :func:`compare_runs`' result."""
+    rows = [
+        ("", "A", "B", "B - A", "relative"),
+        ("nodes", str(result["nodes_a"]), str(result["nodes_b"]), "", ""),
+        ("pole height (nm)", _f(result["pole_height_a"]), _f(result["pole_height_b"]),
+         _f(result["pole_height_diff"], ".4g"), _f(result["pole_height_rel_diff"], ".3e")),
+        ("z_max (nm)", _f(result["z_max_a"]), _f(result["z_max_b"]),
+         _f(result["z_max_b"] - result["z_max_a"], ".4g"), ""),
+        ("neck radius (nm)", _f(result["neck_radius_a"]), _f(result["neck_radius_b"]),
+         _f(result["neck_radius_diff"], ".4g"), ""),
+        ("area (nm^2)", _f(result["area_a"]), _f(result["area_b"]),
+         _f(result["area_b"] - result["area_a"], ".4g"), ""),
+    ]
+    ea, eb = result["energy_a"], result["energy_b"]
+    if ea is not None and eb is not None:
+        for k in ea:
+            rel = _f(result["energy_rel_diff"], ".3e") if k == "total" else ""
+            rows.append((f"energy {k} (pN nm)", _f(ea[k]), _f(eb.get(k)), _f(result["energy_diff"].get(k), ".4g"), rel))
+    widths = [max(len(r[j]) for r in rows) for j in range(5)]
+    lines = [f"A: {result['a']}", f"B: {result['b']}"]
+    for i, r in enumerate(rows):
+        lines.append("  ".join(c.ljust(widths[0]) if j == 0 else c.rjust(widths[j]) for j, c in enumerate(r)).rstrip())
+        if i == 0:
+            lines.append("-" * len(lines[-1]))
+    lines.append(
+        f"max normal distance: {_f(result['max_normal_distance'], '.4g')} nm"
+        f" ({_f(result['max_normal_distance_rel'], '.3e')} of z_max)"
+    )
+    if result.get("scene_area") is not None:
+        lines.append(
+            f"scene area {result['scene_area']:.6g} nm^2; area mismatch A {result['area_rel_mismatch_a']:+.3e}, "
+            f"B {result['area_rel_mismatch_b']:+.3e}"
+        )
+    lines.extend(f"note: {n}" for n in result["notes"])
+    return "\n".join(lines)
+
+
+def plot_compare(a, b, path, labels=None, dpi=150):
+    """Overlay two profiles (r, z; equal aspect) and write a PNG.
+
+    Parameters
+    ----------
+    a, b : ProfileData
+    path : str or os.PathLike
+        The PNG to write.
+    labels : (str, str), optional
+        Legend entries (default: the sources).
+    dpi : int
+
+    Returns
+    -------
+    Path
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .plot import zoom_radius
+
+    labels = labels or (a.source, b.source)
+    zooms = [zoom_radius({"s": p.s, "r": p.r, "z": p.z}) for p in (a, b)]
+    zoom = None if None in zooms else max(zooms)
+    ncols = 2 if zoom is not None else 1
+    fig = Figure(figsize=(6.4 * ncols, 4.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, ncols, squeeze=False)[0]
+    for k, ax in enumerate(axes):
+        ax.plot(a.r, a.z, color="C0", lw=2.0, label=labels[0])
+        ax.plot(b.r, b.z, color="C3", lw=1.0, ls="--", label=labels[1])
+        ax.axhline(0.0, color="0.6", lw=0.8, zorder=0)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("r (nm)")
+        ax.set_ylabel("z (nm)")
+        if k == 1:
+            zmax = max(float(numpy.max(a.z)), float(numpy.max(b.z)), 0.0)
+            zmin = min(float(numpy.min(a.z)), float(numpy.min(b.z)), 0.0)
+            pad = 0.1 * max(zoom, zmax - zmin)
+            ax.set_xlim(0.0, zoom)
+            ax.set_ylim(zmin - pad, zmax + pad)
+            ax.set_aspect("equal", adjustable="box")
+            ax.set_title("zoom")
+        else:
+            ax.legend(fontsize="small", loc="best")
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
+# --------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------
+def _check_output_path(path, option):
+    p = Path(path)
+    if p.is_dir():
+        raise CompareInputError(f"{option} {path}: is a folder, expected a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise CompareInputError(f"{option} {path}: folder {parent} does not exist")
+
+
+def cli(args, out=None, err=None):
+    """Run ``energymin compare`` from parsed arguments; return the exit code.
+
+    0: compared (and within ``--tolerance`` when given); 1: a tolerance was
+    exceeded (stderr says which); 2: bad input (stderr names the file or
+    option and what was wrong; nothing is written).
+    """
+    import sys
+
+    from .scene import SceneError, load_scene
+
+    out = out or sys.stdout
+    err = err or sys.stderr
+    try:
+        if args.length_unit is not None and (args.length_unit_a is not None or args.length_unit_b is not None):
+            raise CompareInputError("--length-unit and --length-unit-a/-b: give one or the other")
+        ua = args.length_unit if args.length_unit is not None else args.length_unit_a
+        ub = args.length_unit if args.length_unit is not None else args.length_unit_b
+        ua = 1.0 if ua is None else ua
+        ub = 1.0 if ub is None else ub
+        for name, v in (("A", ua), ("B", ub)):
+            if not (math.isfinite(v) and v > 0):
+                raise CompareInputError(f"length unit of {name} must be a finite number > 0 (got {v:g})")
+        if args.tolerance is not None and not (math.isfinite(args.tolerance) and args.tolerance >= 0):
+            raise CompareInputError(f"--tolerance must be a finite number >= 0 (got {args.tolerance:g})")
+        _parse_columns_option(args.columns)
+        for option, path in (("--plot", args.plot), ("--json", args.json)):
+            if path:
+                _check_output_path(path, option)
+        scene = load_scene(args.scene) if args.scene else None
+        pa = read_profile(args.a, ua, args.columns)
+        pb = read_profile(args.b, ub, args.columns)
+        result = compare_runs(pa, pb, scene=scene)
+    except (CompareInputError, SceneError) as exc:
+        print(f"energymin: compare: {exc}", file=err)
+        return 2
+    bad = exceeded(result, args.tolerance) if args.tolerance is not None else []
+    print(format_table(result), file=out)
+    if args.tolerance is not None:
+        result["tolerance"] = args.tolerance
+        result["exceeded"] = bad
+        if not bad:
+            print(f"within tolerance {args.tolerance:g}", file=out)
+    if args.json:
+        _io.write_json(args.json, result)
+    if args.plot:
+        plot_compare(pa, pb, args.plot)
+    if bad:
+        print(f"energymin: compare: tolerance {args.tolerance:g} exceeded: {'; '.join(bad)}", file=err)
+        return 1
+    return 0
