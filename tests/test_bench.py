@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 import pytest
 
 from energymin import bench, cli
@@ -108,3 +110,41 @@ def test_bench_scenes_are_the_example_scenes():
     examples = Path(__file__).resolve().parents[1] / "examples"
     assert bench.tether(200) == load_scene(examples / "tether" / "tether.toml")
     assert bench.bleb(200) == load_scene(examples / "bleb" / "bleb.toml")
+
+
+def test_sphere_problem_converges_second_order():
+    """The discretisation problem: the sphere's discrete bending energy
+    approaches 4 pi kappa at second order (no minimisation involved)."""
+    rows = bench.run_bench(["sphere"], nodes=(40, 80, 160), repeats=1, progress=None)
+    errs = [abs(r["errors"]["energy"]) for r in rows]
+    order = -np.polyfit(np.log([40, 80, 160]), np.log(errs), 1)[0]
+    assert 1.9 <= order <= 2.1, (order, errs)
+    assert all(r["iterations"] == 0 and r["converged"] for r in rows)
+
+
+def test_cylinder_problem_exact():
+    (row,) = bench.run_bench(["cylinder"], nodes=(60,), repeats=1, progress=None)
+    assert abs(row["errors"]["energy"]) < 1e-12
+
+
+def test_settings_axis_makes_one_group_per_setting(tmp_path):
+    settings = [{"solver.gtol": 1e-4}, {"solver.gtol": 1e-6, "solver.history": 5}]
+    rows = bench.run_bench(["confined_force"], nodes=(40,), repeats=1, progress=None, settings=settings)
+    assert [r["label"] for r in rows] == ["gtol=0.0001", "gtol=1e-06, history=5"]
+    # same closed form, both within the 40-node discretisation error of it
+    for r in rows:
+        assert r["converged"]
+        assert abs(r["errors"]["pole_height"]) < 0.01
+    text = bench.format_table(rows)
+    assert "confined_force, gtol=0.0001" in text and "history=5" in text
+    bench.plot_bench(rows, tmp_path / "b.png")
+    assert (tmp_path / "b.png").stat().st_size > 0
+
+
+def test_cli_bench_rejects_bad_setting(capsys):
+    from energymin.cli import main
+
+    assert main(["bench", "--problems", "sphere", "--nodes", "40", "--gtol", "0"]) == 2
+    assert "solver.gtol" in capsys.readouterr().err
+    assert main(["bench", "--problems", "sphere", "--nodes", "40", "--method", "newton"]) == 2
+    assert "solver.method" in capsys.readouterr().err
