@@ -62,6 +62,10 @@ def _cmd_run(args):
     if not eq.converged:
         print(f"energymin: {scene.name} did not converge: {eq.message}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
+    if summary["crosses_itself"]:
+        print(f"energymin: {scene.name}: the profile crosses itself (an overlapping membrane, "
+              "not an embedded surface); see summary.json", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
     return EXIT_OK
 
 

@@ -25,7 +25,7 @@ height, and phi changing by less than ``PHI_TOL``.
 """
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy
 
@@ -34,6 +34,7 @@ from .fields import MaterialField
 from .fixedpoint import Anderson
 from .minimize import minimize
 from .problem import Problem
+from .profile import self_intersections
 from .units import KBT
 
 __all__ = ["Equilibrium", "solve", "solve_on_grid", "stage_nodes", "PHI_TOL", "POLE_TOL"]
@@ -48,6 +49,10 @@ COARSE_PHI_TOL = 1e-4
 #: on the 50-node tether at gtol 1e-4, 818 evaluations against 261, the same
 #: force to 1e-5; docs/accuracy.md).
 POLE_TOL = 1e-6
+#: An edge radius below this fraction of the flat patch radius is reported:
+#: the fixed-area patch has lent most of its area and no longer stands for an
+#: unbounded reservoir.
+EXHAUSTED_EDGE = 0.5
 #: Iterations allowed for the linker fixed point and the pole multiplier.
 MAX_OUTER = 200
 
@@ -133,6 +138,17 @@ class Equilibrium:
     def neck_radius(self):
         """Narrowest radius beyond the overhang, nm, or None without one."""
         return neck_radius(self.profile.r, self.x)
+
+    @property
+    def crosses_itself(self):
+        """True if two non-adjacent segments of the profile cross or touch
+        (the membrane overlaps itself: not an embedded surface)."""
+        return bool(len(self_intersections(self.profile.r, self.profile.z)))
+
+    @property
+    def edge_fraction(self):
+        """Edge radius over the flat patch radius sqrt(area / pi)."""
+        return _edge_fraction(self.scene, self.profile)
 
 
 def neck_radius(r, psi):
@@ -339,6 +355,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
             multiplier = float(analytic.tether_force(scene.membrane.kappa, scene.membrane.tension))
     tally = _Tally()
     stages = []
+    stopped_early = False
     prob = None
     phi_field = None  # the linker steady state carries over between stages
     for i, count in enumerate(counts):
@@ -366,7 +383,24 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         )
         if progress is not None:
             progress(f"stage {len(stages)}/{len(counts)}: {count + 1} nodes, {stages[-1]['iterations']} iterations")
-    return _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start, coat)
+        if i < len(counts) - 1:
+            p = prob.profile(x)
+            # The patch has lent most of its area: refining will not make a
+            # reservoir of it (a force past the tether barrier would pull
+            # iterations until maxiter in every stage).  Or the membrane
+            # overlaps itself: refining only lets it pass further through.
+            if _edge_fraction(scene, p) < EXHAUSTED_EDGE or len(self_intersections(p.r, p.z)):
+                ok = False
+                stopped_early = True
+                break
+    eq = _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start, coat)
+    if stopped_early:
+        eq = replace(eq, message=eq.message + f"; stopped after stage {len(stages)} of {len(counts)}")
+    return eq
+
+
+def _edge_fraction(scene, profile):
+    return float(profile.r[-1] / numpy.sqrt(scene.membrane.area / numpy.pi))
 
 
 def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start, coat=None):
@@ -380,6 +414,19 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
     parts["total"] = float(sum(parts.values()))
     converged = bool(m.converged and ok)
     notes = [m.message]
+    if len(self_intersections(p.r, p.z)):
+        notes.append("the profile crosses itself (the membrane overlaps; the model has no steric repulsion)")
+    edge = _edge_fraction(scene, p)
+    if edge < EXHAUSTED_EDGE:
+        converged = False
+        note = (f"stopped: the edge is drawn in to {edge:.2f} of the flat patch radius (limit {EXHAUSTED_EDGE}):"
+                " the patch no longer stands for a reservoir; enlarge membrane.area")
+        if scene.force is not None and scene.linkers is None:
+            f0 = float(analytic.tether_force(scene.membrane.kappa, scene.membrane.tension))
+            if abs(scene.force.value) > f0:
+                note += (f" (the force {scene.force.value:g} pN exceeds the tether barrier f0 = {f0:.4g} pN: on an"
+                         " unbounded reservoir there is no equilibrium; use [pole] for force-extension)")
+        notes.append(note)
     if scene.pole is not None and tally.pole_iterations >= MAX_OUTER:
         notes.append("pole height not reached")
     if scene.linkers is not None and tally.linker_iterations >= MAX_OUTER:

@@ -96,6 +96,8 @@ class _Objective:
         self.last_x = None
         self.last_grad = None
         self.last_value = None
+        self.best_x = None
+        self.best_value = numpy.inf
         self.nfev = 0
 
     def _reject(self, y):
@@ -114,6 +116,8 @@ class _Objective:
             return self._reject(y)
         value = value / self.energy_scale
         self.last_x, self.last_grad, self.last_value = x, grad, value
+        if value < self.best_value:
+            self.best_x, self.best_value = x, value
         return value, self.precond.gradient(grad) / self.energy_scale
 
 
@@ -194,8 +198,12 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
         nfev += objective.nfev
         message = str(res.message)
         x_end = precond.to_x(res.x)
-        if numpy.all(numpy.isfinite(x_end)):
+        if numpy.all(numpy.isfinite(x_end)) and problem.admissible(x_end):
             x = x_end
+        elif objective.best_x is not None:
+            # scipy can end on a rejected (inadmissible) trial point, whose
+            # zero gradient looks like a minimum: keep the best admissible one.
+            x = objective.best_x
         value, grad = value_and_grad(problem.energy)(x)
         sg = problem.scaled_gradient(x, grad)
         if sg <= gtol or nit >= maxiter or restarts >= max_restarts:

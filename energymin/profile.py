@@ -318,3 +318,51 @@ def angles_from_points(r, z):
         raise ValueError("profile has repeated nodes (a segment of zero length)")
     psi = numpy.unwrap(numpy.arctan2(dz, dr))
     return psi, lengths
+
+
+def self_intersections(r, z, chunk=256):
+    """Pairs of non-adjacent segments of a polyline that cross or touch.
+
+    Plain numpy, not for differentiated code.  A profile whose segments
+    cross is not an embedded surface: two parts of the membrane overlap,
+    which the energy (it has no steric repulsion) does not forbid.
+
+    Parameters
+    ----------
+    r, z : (n+1,) float
+        Node coordinates from the pole, nm.
+    chunk : int
+        Segments tested against all others at a time (memory O(chunk n)).
+
+    Returns
+    -------
+    (m, 2) int
+        Segment index pairs (i, j), i + 2 <= j, whose closed segments
+        intersect; empty (0, 2) for an embedded profile.
+    """
+    import numpy
+
+    p = numpy.stack([numpy.asarray(r, float), numpy.asarray(z, float)], axis=1)
+    a, b = p[:-1], p[1:]
+    n = a.shape[0]
+
+    def orient(p0, p1, q):
+        return (p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1]) - (p1[..., 1] - p0[..., 1]) * (q[..., 0] - p0[..., 0])
+
+    found = []
+    for start in range(0, n, chunk):
+        i = numpy.arange(start, min(start + chunk, n))
+        ai, bi = a[i][:, None, :], b[i][:, None, :]
+        aj, bj = a[None, :, :], b[None, :, :]
+        d1, d2 = orient(ai, bi, aj), orient(ai, bi, bj)
+        d3, d4 = orient(aj, bj, ai), orient(aj, bj, bi)
+        cross = (d1 * d2 <= 0) & (d3 * d4 <= 0)
+        # collinear disjoint segments pass the sign test: require overlapping boxes
+        lo = numpy.minimum(ai, bi), numpy.minimum(aj, bj)
+        hi = numpy.maximum(ai, bi), numpy.maximum(aj, bj)
+        boxes = numpy.all((lo[0] <= hi[1]) & (lo[1] <= hi[0]), axis=-1)
+        jj = numpy.arange(n)[None, :]
+        cross &= boxes & (jj >= i[:, None] + 2)
+        ii, jx = numpy.nonzero(cross)
+        found.append(numpy.stack([i[ii], jx], axis=1))
+    return numpy.concatenate(found) if found else numpy.zeros((0, 2), int)

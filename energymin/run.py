@@ -54,6 +54,8 @@ def summarize(eq, n_theta=N_THETA):
         "mesh_area_factor_bounds": list(factors.area_bounds),
         "mesh_volume_factor": factors.volume,
         "overhang": eq.overhang,
+        "crosses_itself": eq.crosses_itself,
+        "edge_fraction": eq.edge_fraction,
         "neck_radius": neck,
         "linker_iterations": eq.linker_iterations,
         "pole_iterations": eq.pole_iterations,

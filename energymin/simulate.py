@@ -393,7 +393,7 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
             state.shapes.append(_shape(state.t, eq))
         neck = eq.neck_radius
         if not converged:
-            stop_reason = f"minimisation failed at t = {state.t:g} s after {tm.max_halvings} halvings"
+            stop_reason = f"minimisation failed at t = {state.t:g} s after {tm.max_halvings} halvings: {eq.message}"
             ok = False
         elif neck is not None and neck < tm.pinch_radius:
             stop_reason = f"pinch-off: neck radius {neck:.3g} nm < {tm.pinch_radius:g} nm"
