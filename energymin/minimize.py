@@ -98,6 +98,7 @@ class _Objective:
         self.last_value = None
         self.best_x = None
         self.best_value = numpy.inf
+        self._memo = None
         self.nfev = 0
 
     def _reject(self, y):
@@ -107,6 +108,10 @@ class _Objective:
         return 1e6 * (1.0 + base), numpy.zeros_like(y)
 
     def __call__(self, y):
+        # scipy's first evaluation repeats the point of the start check:
+        # answer repeated points from memory.
+        if self._memo is not None and numpy.array_equal(y, self._memo[0]):
+            return self._memo[1]
         x = self.precond.to_x(y)
         self.nfev += 1
         if not self.problem.admissible(x):
@@ -118,7 +123,15 @@ class _Objective:
         self.last_x, self.last_grad, self.last_value = x, grad, value
         if value < self.best_value:
             self.best_x, self.best_value = x, value
-        return value, self.precond.gradient(grad) / self.energy_scale
+        out = value, self.precond.gradient(grad) / self.energy_scale
+        self._memo = (numpy.array(y, copy=True), out)
+        return out
+
+    def value_and_grad_at(self, x):
+        """Energy (pN nm) and gradient at x, from memory if x was the last point."""
+        if self.last_x is not None and numpy.array_equal(x, self.last_x):
+            return self.last_value * self.energy_scale, self.last_grad
+        return value_and_grad(self.problem.energy)(x)
 
 
 def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
@@ -177,6 +190,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
         ):
             message = "already converged at the start"
             nfev += objective.nfev
+            value, grad = objective.value_and_grad_at(x)
             break
         with _THREADS.limit(limits=1, user_api="blas"):
             res = _scipy_minimize(
@@ -204,12 +218,11 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
             # scipy can end on a rejected (inadmissible) trial point, whose
             # zero gradient looks like a minimum: keep the best admissible one.
             x = objective.best_x
-        value, grad = value_and_grad(problem.energy)(x)
+        value, grad = objective.value_and_grad_at(x)
         sg = problem.scaled_gradient(x, grad)
         if sg <= gtol or nit >= maxiter or restarts >= max_restarts:
             break
         restarts += 1
-    value, grad = value_and_grad(problem.energy)(x)
     sg = problem.scaled_gradient(x, grad)
     converged = bool(sg <= gtol and numpy.isfinite(value))
     verdict = "converged" if converged else f"not converged (scaled gradient {sg:.3g} > {gtol:.3g})"
