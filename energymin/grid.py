@@ -59,11 +59,13 @@ def equidistribute(t, density, n, smoothing=4, max_ratio=1.3):
         u = _cumulative(t, d)
         u = u / u[-1]
         lim = numpy.log(max_ratio) * n
+        # logd_i <- max(logd_i, logd_{i-1} - c_i), c_i = lim (u_i - u_{i-1}),
+        # forward then backward: with W the running sum of c, a running
+        # maximum of logd + W (vectorised; the same numbers as the loops).
         logd = numpy.log(d)
-        for i in range(1, d.size):
-            logd[i] = max(logd[i], logd[i - 1] - lim * (u[i] - u[i - 1]))
-        for i in range(d.size - 2, -1, -1):
-            logd[i] = max(logd[i], logd[i + 1] - lim * (u[i + 1] - u[i]))
+        W = lim * u
+        logd = numpy.maximum.accumulate(logd + W) - W
+        logd = (numpy.maximum.accumulate((logd - W)[::-1]) + W[::-1])[::-1]
         d = numpy.exp(logd)
     u = _cumulative(t, d)
     u = u / u[-1]
