@@ -1,6 +1,6 @@
 """The ``energymin`` command line.
 
-    energymin run SCENE.toml [-o OUTDIR] [--nodes N] [--quiet] [--resume]
+    energymin run SCENE.toml [-o OUTDIR] [--nodes N | --accuracy E] [--quiet] [--resume]
     energymin check SCENE.toml
     energymin plot OUTDIR [--x KEY] [--y KEY]
     energymin sweep SWEEP.toml [-o DIR] [--workers N] [--scheduler ADDRESS] [--quiet]
@@ -43,6 +43,18 @@ def _cmd_run(args):
     from .run import run_scene
 
     scene = _load(args.scene, args.nodes)
+    if args.accuracy is not None:
+        from . import accuracy
+
+        try:
+            changes = accuracy.settings_for(args.accuracy)
+        except ValueError as exc:
+            print(f"energymin: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        scene = accuracy.apply(scene, args.accuracy)
+        if not args.quiet:
+            print(f"--accuracy {args.accuracy:g}: {', '.join(f'{k} = {v:g}' for k, v in changes.items())}"
+                  " (docs/accuracy.md)", file=sys.stderr)
     outdir = Path(args.output) if args.output else Path(Path(args.scene).stem + "_out")
     say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr))
     say(f"energymin {__version__}: {scene.name} ({scene.mesh.nodes} nodes)")
@@ -240,7 +252,13 @@ def build_parser():
     p = sub.add_parser("run", help="solve a scene and write its output folder")
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("-o", "--output", help="output folder (default: <scene>_out)")
-    p.add_argument("--nodes", type=int, help="override mesh.nodes")
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--nodes", type=int, help="override mesh.nodes")
+    size.add_argument(
+        "--accuracy", type=float, metavar="E",
+        help="relative error wanted (0.01 or 0.001 and between): sets mesh.nodes and solver.gtol "
+        "from the measured table of docs/accuracy.md",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--resume", action="store_true",
                    help="kinetics: continue from the last checkpoint in OUTDIR.partial")
