@@ -53,6 +53,11 @@ POLE_TOL = 1e-6
 #: the fixed-area patch has lent most of its area and no longer stands for an
 #: unbounded reservoir.
 EXHAUSTED_EDGE = 0.5
+#: The linker fixed point stops when its change has not halved for this many
+#: iterations (a converging one halves every 1 to 3; measured on a 30 pN
+#: force held by soft-binding linkers it wandered between 0.005 and 0.3 for
+#: 60 iterations of 1 to 3 s each).
+LINKER_STALL = 15
 #: Iterations allowed for the linker fixed point and the pole multiplier.
 MAX_OUTER = 200
 
@@ -207,6 +212,7 @@ class _Tally:
     hessian_products: int = 0
     pole_iterations: int = 0
     linker_iterations: int = 0
+    linker_stall: object = None
 
 
 def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
@@ -294,6 +300,8 @@ def solve_on_grid(
         return prob, m, multiplier, phi, held
     ok = False
     tally.linker_iterations = 0
+    tally.linker_stall = None
+    best, best_k = numpy.inf, 0
     mixer = Anderson(memory=5)
     for k in range(MAX_OUTER):
         prob, m, multiplier, held = _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat)
@@ -305,6 +313,11 @@ def solve_on_grid(
         tally.linker_iterations = k + 1
         if change <= phi_tol:
             ok = held and m.converged
+            break
+        if change < 0.5 * best:
+            best, best_k = change, k
+        elif k - best_k >= LINKER_STALL:
+            tally.linker_stall = (k + 1, change, best)
             break
         phi = MaterialField(p.a_node, mixer.update(old, target))
     return prob, m, multiplier, phi, ok
@@ -383,16 +396,15 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         )
         if progress is not None:
             progress(f"stage {len(stages)}/{len(counts)}: {count + 1} nodes, {stages[-1]['iterations']} iterations")
-        if i < len(counts) - 1:
-            p = prob.profile(x)
+        if i < len(counts) - 1 and _edge_fraction(scene, prob.profile(x)) < EXHAUSTED_EDGE:
             # The patch has lent most of its area: refining will not make a
             # reservoir of it (a force past the tether barrier would pull
-            # iterations until maxiter in every stage).  Or the membrane
-            # overlaps itself: refining only lets it pass further through.
-            if _edge_fraction(scene, p) < EXHAUSTED_EDGE or len(self_intersections(p.r, p.z)):
-                ok = False
-                stopped_early = True
-                break
+            # iterations until maxiter in every stage).  A coarse stage that
+            # crosses itself is not a reason to stop: a narrow neck can cross
+            # at 50 nodes and open at 200 (the C = 0.016 bud).
+            ok = False
+            stopped_early = True
+            break
     eq = _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start, coat)
     if stopped_early:
         eq = replace(eq, message=eq.message + f"; stopped after stage {len(stages)} of {len(counts)}")
@@ -431,6 +443,13 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
         notes.append("pole height not reached")
     if scene.linkers is not None and tally.linker_iterations >= MAX_OUTER:
         notes.append("linker steady state not reached")
+    if scene.linkers is not None and tally.linker_stall is not None:
+        k, change, best = tally.linker_stall
+        notes.append(
+            f"linker steady state not found: the fixed point stalled (phi still changes by {change:.2g} after {k}"
+            f" iterations, best {best:.2g}; tolerance {PHI_TOL:g}): the bound linkers may not hold this load"
+            " in a steady state (they let go as the membrane lifts)"
+        )
     return Equilibrium(
         scene=scene,
         problem=prob,
