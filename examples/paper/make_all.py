@@ -1,0 +1,49 @@
+"""Regenerate the paper gallery: every figure script, one after the other.
+
+    python examples/paper/make_all.py [--quick] [-o OUTDIR] [--only fig2,fig4]
+
+Writes figN.png and figN.json for fig2-fig6 and figS into OUTDIR (default
+docs/figures/paper) and timings.json (wall time of each script).  The full
+mode takes a few minutes per figure on one core; run it under ``nice``.
+"""
+
+import argparse
+import importlib
+import json
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import paperlib as pl  # noqa: E402
+
+FIGURES = ("calibrate", "fig2", "fig3", "fig4", "fig5", "fig6", "figS")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.strip().split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("-o", "--output", default=str(pl.DEFAULT_OUT))
+    ap.add_argument("--only", default=None, help="comma-separated subset, e.g. fig2,fig4")
+    args = ap.parse_args(argv)
+    names = FIGURES if not args.only else tuple(n.strip() for n in args.only.split(","))
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    tpath = out / "timings.json"
+    timings = json.loads(tpath.read_text()) if tpath.exists() else {}
+    for name in names:
+        mod = importlib.import_module(name)
+        t0 = time.perf_counter()
+        mod.main((["--quick"] if args.quick else []) + ["-o", str(out)])
+        wall = time.perf_counter() - t0
+        timings[name] = {"wall_time_s": round(wall, 1), "quick": args.quick,
+                         "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        tpath.write_text(json.dumps(timings, indent=1) + "\n")
+        print(f"{name}: {wall:.1f} s -> {out / (name + '.png')}", flush=True)
+    return timings
+
+
+if __name__ == "__main__":
+    main()
