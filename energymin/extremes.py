@@ -190,9 +190,9 @@ def classify(eq):
 
 
 def _short_reason(eq):
-    """The specific part of a stop message (drop scipy's own words)."""
+    """The stop message without a "converged" verdict (scipy's reason kept)."""
     parts = [p.strip() for p in eq.message.split(";")]
-    keep = [p for p in parts if p and not p.startswith("scipy") and not p.startswith("converged")]
+    keep = [p for p in parts if p and not p.startswith("converged")]
     return "; ".join(keep)
 
 

@@ -128,3 +128,31 @@ def test_tether_tension_in_a_finite_patch(study):
     assert row["R_spread"] < 1e-2  # a clean cylinder in the middle of the tether
     assert row["R_over_R0_m1"] < -3e-3 and row["F_over_f0_m1"] > 3e-3
     assert row["sigma_over_lambda0_m1"] == pytest.approx(row["edge_stress_over_lambda0"], rel=0.15)
+
+
+# ------------------------------------------------------------------ benchmarks/accuracy_study.py
+ACCURACY = Path(__file__).resolve().parents[1] / "benchmarks" / "accuracy_study.py"
+
+
+@pytest.fixture(scope="module")
+def accuracy_study():
+    spec = importlib.util.spec_from_file_location("accuracy_study", ACCURACY)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _row(nodes, t, err, label="default", converged=True):
+    return {"problem": "p", "nodes": nodes, "median_s": t, "errors": {"q": err}, "label": label,
+            "converged": converged}
+
+
+def test_accuracy_study_order_pareto_cheapest(accuracy_study):
+    rows = [_row(n, 0.01 * n, 3.0 / n**2) for n in (50, 100, 200, 400)]
+    assert accuracy_study.order(rows)["q"] == pytest.approx(2.0)
+    slow_bad = _row(100, 10.0, 1e-2, "slow")
+    front = accuracy_study.pareto(rows + [slow_bad])
+    assert slow_bad not in front and [r["nodes"] for r in front] == [50, 100, 200, 400]
+    # cheapest within 1e-4: 3/n^2 < 1e-4 needs n > 173, so 200 nodes
+    assert accuracy_study.cheapest(rows, 1e-4)["nodes"] == 200
+    assert accuracy_study.cheapest([_row(400, 1.0, 1e-6, converged=False)], 1e-3) is None
