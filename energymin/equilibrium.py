@@ -214,6 +214,13 @@ class _Tally:
     linker_iterations: int = 0
     linker_stall: object = None
 
+    def budget(self, maxiter):
+        """Iterations left of the solve's budget ``solver.maxiter`` (at least 1)."""
+        return max(1, maxiter - self.iterations)
+
+    def spent(self, maxiter):
+        return self.iterations >= maxiter
+
 
 def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
     """Minimise at a fixed phi; with pole-height control, iterate the multiplier."""
@@ -221,7 +228,8 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
     gtol = s.gtol
     if scene.pole is None:
         prob = _make_problem(scene, dt, phi, 0.0, 0.0, coat)
-        m = minimize(prob, x, gtol, s.maxiter, s.history, precondition=s.precondition, method=s.method)
+        m = minimize(prob, x, gtol, tally.budget(s.maxiter), s.history, precondition=s.precondition,
+                     method=s.method)
         tally.iterations += m.iterations
         tally.evaluations += m.evaluations
         tally.hessian_products += m.hessian_products
@@ -232,7 +240,8 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
     inner = gtol
     for k in range(MAX_OUTER):
         prob = _make_problem(scene, dt, phi, multiplier, mu, coat)
-        m = minimize(prob, x, inner, s.maxiter, s.history, precondition=s.precondition, method=s.method)
+        m = minimize(prob, x, inner, tally.budget(s.maxiter), s.history, precondition=s.precondition,
+                     method=s.method)
         if m.iterations == 0:
             # The multiplier moved too little to register at this tolerance:
             # solve more tightly, or the loop would stand still.
@@ -246,6 +255,8 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
         tally.pole_iterations = k + 1
         if abs(gap) <= max(POLE_TOL, gtol) * abs(h):
             held = True
+            break
+        if tally.spent(s.maxiter):
             break
     # Re-solve is not needed: the multiplier after the update is the
     # derivative of the physical energy with respect to the pole height.
@@ -313,6 +324,8 @@ def solve_on_grid(
         tally.linker_iterations = k + 1
         if change <= phi_tol:
             ok = held and m.converged
+            break
+        if tally.spent(scene.solver.maxiter):
             break
         if change < 0.5 * best:
             best, best_k = change, k
@@ -396,6 +409,10 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         )
         if progress is not None:
             progress(f"stage {len(stages)}/{len(counts)}: {count + 1} nodes, {stages[-1]['iterations']} iterations")
+        if i < len(counts) - 1 and tally.spent(scene.solver.maxiter):
+            ok = False
+            stopped_early = True
+            break
         if i < len(counts) - 1 and _edge_fraction(scene, prob.profile(x)) < EXHAUSTED_EDGE:
             # The patch has lent most of its area: refining will not make a
             # reservoir of it (a force past the tether barrier would pull
@@ -439,6 +456,8 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
                 note += (f" (the force {scene.force.value:g} pN exceeds the tether barrier f0 = {f0:.4g} pN: on an"
                          " unbounded reservoir there is no equilibrium; use [pole] for force-extension)")
         notes.append(note)
+    if tally.spent(scene.solver.maxiter):
+        notes.append(f"the iteration budget solver.maxiter = {scene.solver.maxiter} is spent")
     if scene.pole is not None and tally.pole_iterations >= MAX_OUTER:
         notes.append("pole height not reached")
     if scene.linkers is not None and tally.linker_iterations >= MAX_OUTER:

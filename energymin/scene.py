@@ -317,7 +317,8 @@ class Solver:
     gtol : float
         Convergence threshold on the scaled gradient, in (0, 1e-2].
     maxiter : int
-        Maximum number of iterations, 1 to 10**7.
+        Iteration budget of one solve, 1 to 10**7: all coarse-to-fine stages,
+        pole-height and linker loops together (a kinetics step is one solve).
     history : int
         Number of L-BFGS correction pairs kept, 3 to 200.
     method : str
@@ -762,7 +763,8 @@ TABLES: dict = {
         Solver,
         _spec_list(
             KeySpec("gtol", "float", 1e-6, interval(0, 1e-2, left="("), "", "scaled-gradient tolerance"),
-            KeySpec("maxiter", "int", 20000, interval(1, 10**7), "", "maximum iterations"),
+            KeySpec("maxiter", "int", 20000, interval(1, 10**7), "",
+                    "iteration budget of one solve (all stages and outer loops)"),
             KeySpec("history", "int", 20, interval(3, 200), "", "L-BFGS memory"),
             KeySpec(
                 "method", "str", "lbfgs", one_of("lbfgs", "trust-krylov"), "",

@@ -1,0 +1,113 @@
+"""Where the time of a solve goes: autograd, numpy, scipy, energymin.
+
+    python benchmarks/profile_solve.py [--nodes 100] [--problems tether,bleb,bud,small_force]
+
+For each bench problem: the wall time of a fresh solve (median of 5), its
+energy-and-gradient evaluations, the time of one evaluation (value_and_grad)
+against one plain energy evaluation at the solution (median of 200 each),
+the number of autograd primitives one evaluation traces, and a cProfile of
+one solve with the internal time summed by where the code lives: autograd's
+tracer and backward pass, numpy's Python layer, C builtins (numpy's kernels,
+called from any of them), scipy (L-BFGS-B and linear algebra), energymin.
+The profiler slows Python calls down, so its shares are indicative; the
+per-evaluation times are measured without it.
+"""
+
+import argparse
+import collections
+import cProfile
+import pstats
+import statistics
+import time
+
+import autograd.core as core
+from autograd import value_and_grad
+
+from energymin import bench
+from energymin.equilibrium import solve
+
+
+def _where(filename):
+    if filename.startswith("~") or filename == "{built-in}" or filename.startswith("<"):
+        return "C builtins"
+    for key in ("autograd", "scipy", "numpy", "energymin", "threadpoolctl"):
+        if f"/{key}/" in filename:
+            return key
+    return "other Python"
+
+
+def count_primitives(fun, x):
+    """Autograd primitives traced by one value_and_grad of fun at x."""
+    counts = collections.Counter()
+    init = core.VJPNode.__init__
+
+    def counting(self, value, f, args, kwargs, argnums, parents):
+        counts[getattr(f, "__name__", str(f))] += 1
+        init(self, value, f, args, kwargs, argnums, parents)
+
+    core.VJPNode.__init__ = counting
+    try:
+        value_and_grad(fun)(x)
+    finally:
+        core.VJPNode.__init__ = init
+    return sum(counts.values())
+
+
+def _median_time(f, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def profile_problem(name, nodes):
+    scene = bench.PROBLEMS[name].scene(nodes)
+    solve(scene)  # warm up imports and caches
+    wall = _median_time(lambda: solve(scene), 5)
+    eq = solve(scene)
+    prob, x = eq.problem, eq.x
+    vg = value_and_grad(prob.energy)
+    t_vg = _median_time(lambda: vg(x), 200)
+    t_e = _median_time(lambda: prob.energy(x), 200)
+    ops = count_primitives(prob.energy, x)
+    pr = cProfile.Profile()
+    pr.enable()
+    solve(scene)
+    pr.disable()
+    st = pstats.Stats(pr)
+    shares = collections.Counter()
+    for (filename, _, _), (_, _, tottime, _, _) in st.stats.items():
+        shares[_where(filename)] += tottime
+    total = sum(shares.values())
+    return {
+        "problem": name,
+        "nodes": nodes,
+        "wall_s": wall,
+        "evaluations": eq.evaluations,
+        "vg_ms": 1e3 * t_vg,
+        "energy_ms": 1e3 * t_e,
+        "primitives": ops,
+        "shares": {k: v / total for k, v in shares.most_common()},
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--nodes", type=int, default=100)
+    ap.add_argument("--problems", default="tether,bleb,bud,small_force")
+    args = ap.parse_args(argv)
+    rows = [profile_problem(p, args.nodes) for p in args.problems.split(",")]
+    cats = ["autograd", "C builtins", "numpy", "scipy", "energymin", "other Python"]
+    print("| problem | nodes | solve median (s) | evaluations | value_and_grad (ms) | energy alone (ms) | "
+          "autograd primitives | " + " | ".join(f"{c} share" for c in cats) + " |")
+    print("|---|---:|---:|---:|---:|---:|---:|" + "---:|" * len(cats))
+    for r in rows:
+        print(f"| {r['problem']} | {r['nodes']} | {r['wall_s']:.3f} | {r['evaluations']} | {r['vg_ms']:.2f} | "
+              f"{r['energy_ms']:.3f} | {r['primitives']} | "
+              + " | ".join(f"{100 * r['shares'].get(c, 0.0):.0f}%" for c in cats) + " |")
+
+
+if __name__ == "__main__":
+    main()
