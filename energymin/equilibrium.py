@@ -382,6 +382,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
     tally = _Tally()
     stages = []
     stopped_early = False
+    resample_failed = None
     prob = None
     phi_field = None  # the linker steady state carries over between stages
     for i, count in enumerate(counts):
@@ -391,8 +392,15 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
                 dt_new = grid.adapted(p.s, p.c1, count)
             else:
                 dt_new = grid.uniform(count)
-            x = grid.resample_angles(dt, x, dt_new)
-            dt = dt_new
+            x_new = grid.resample_angles(dt, x, dt_new)
+            if prob is not None and not Problem(dt_new, scene.membrane.area).admissible(x_new):
+                # A neck narrower than the new spacing: the resampled profile
+                # passes through the axis.  Keep the last stage's solution.
+                ok = False
+                stopped_early = True
+                resample_failed = count + 1
+                break
+            x, dt = x_new, dt_new
         before = tally.iterations
         final = i == len(counts) - 1
         prob, m, multiplier, phi_field, ok = solve_on_grid(
@@ -423,6 +431,11 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
             stopped_early = True
             break
     eq = _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_start, coat)
+    if resample_failed is not None:
+        eq = replace(eq, converged=False, message=(
+            f"not converged at {scene.mesh.nodes} nodes: the profile resampled to {resample_failed} nodes crosses"
+            f" the axis (a neck narrower than the node spacing); the result is stage {len(stages)}'s, at"
+            f" {stages[-1]['nodes']} nodes, where the minimiser said: " + eq.message))
     if stopped_early:
         eq = replace(eq, message=eq.message + f"; stopped after stage {len(stages)} of {len(counts)}")
     return eq

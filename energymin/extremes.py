@@ -136,6 +136,8 @@ FAST = (
          {"pressure": {"value": 1e-6}, "linkers": {"stiffness": 0.01, "zeta": 1.0}}, 40),
     Case("coat C=0.05 kappa=10kBT lambda=0.0001", "coat",
          {"membrane": {"kappa_kBT": 10.0, "tension": 1e-4}, "curvature": {"value": 0.05, "area": COAT_AREA}}, 40),
+    Case("coat C=0.03 kappa=150kBT lambda=0.1", "coat",
+         {"membrane": {"kappa_kBT": 150.0, "tension": 0.1}, "curvature": {"value": 0.03, "area": COAT_AREA}}),
     Case("tether nodes=20", "nodes",
          {"membrane": {"kappa": 370.26, "tension": 0.01}, "pole": {"height": 3000.0}}, 20),
 )
@@ -172,10 +174,13 @@ def classify(eq):
     if not checks["finite"]:
         return "FAIL", "non-finite numbers in the result", checks
     checks["crosses_itself"] = eq.crosses_itself
+    checks["admissible"] = bool(numpy.all(eq.profile.r[1:] > 0.0))
     parts = discrete_energy(eq.scene, eq.profile.r, eq.profile.z, phi=eq.phi, C=eq.C)
     scale = sum(abs(v) for k, v in eq.energy.items() if k != "total") or 1.0
     checks["energy_rel_error"] = abs(parts["total"] - eq.energy["total"]) / scale
     if eq.converged and not checks["crosses_itself"]:
+        if not checks["admissible"]:
+            return "FAIL", "converged to a profile that crosses the axis (r < 0)", checks
         if checks["energy_rel_error"] > ENERGY_RTOL:
             return "FAIL", f"energy does not check: relative error {checks['energy_rel_error']:.3g}", checks
         if eq.scaled_gradient > eq.scene.solver.gtol:

@@ -167,6 +167,11 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
     if method != "lbfgs":
         raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     x = numpy.asarray(x0, float).copy()
+    if not problem.admissible(x):
+        value, grad = value_and_grad(problem.energy)(x)
+        return Minimum(x=x, energy=float(value), scaled_gradient=float("inf"), converged=False, iterations=0,
+                       evaluations=1, restarts=0,
+                       message="not converged: the starting profile crosses the axis (r < 0 off the pole)")
     nit = nfev = restarts = 0
     message = ""
     sg = numpy.inf

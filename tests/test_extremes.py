@@ -59,6 +59,15 @@ def test_overlapping_bud_is_reported(fast_rows):
     assert "crosses itself" in r["reason"]
 
 
+def test_neck_finer_than_the_nodes_is_reported(fast_rows):
+    """A 3 nm neck on a stiff, tense membrane: refining from 41 to 50 nodes
+    would pass the neck through the axis; the solve keeps the 41-node result
+    and says it is not the 100 nodes asked for."""
+    r = fast_rows["coat C=0.03 kappa=150kBT lambda=0.1"]
+    assert r["status"] == "stopped"
+    assert "crosses the axis" in r["reason"] and r["admissible"]
+
+
 def test_format_table_has_a_row_per_case(fast_rows):
     text = extremes.format_table(list(fast_rows.values()))
     assert sum(1 for line in text.splitlines() if line.startswith("| ")) == len(fast_rows) + 1
