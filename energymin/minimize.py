@@ -134,7 +134,7 @@ class _Objective:
         return value_and_grad(self.problem.energy)(x)
 
 
-def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=20, max_restarts=4,
+def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
              precondition="gauss-newton", method="lbfgs"):
     """Minimise ``problem.energy`` from ``x0`` with preconditioned L-BFGS.
 

@@ -330,7 +330,7 @@ class Solver:
 
     gtol: float = 1e-6
     maxiter: int = 20000
-    history: int = 20
+    history: int = 40
     method: str = "lbfgs"
     precondition: str = "gauss-newton"
 
@@ -765,7 +765,7 @@ TABLES: dict = {
             KeySpec("gtol", "float", 1e-6, interval(0, 1e-2, left="("), "", "scaled-gradient tolerance"),
             KeySpec("maxiter", "int", 20000, interval(1, 10**7), "",
                     "iteration budget of one solve (all stages and outer loops)"),
-            KeySpec("history", "int", 20, interval(3, 200), "", "L-BFGS memory"),
+            KeySpec("history", "int", 40, interval(3, 200), "", "L-BFGS memory"),
             KeySpec(
                 "method", "str", "lbfgs", one_of("lbfgs", "trust-krylov"), "",
                 "minimiser: L-BFGS-B or trust-region Newton-Krylov",

@@ -309,7 +309,7 @@ def test_defaults_filled():
     assert s.membrane == Membrane(kappa=370.0, tension=0.001, area=4.0e7)
     assert isinstance(s.membrane.kappa, float)
     assert s.mesh == Mesh(nodes=200, distribution="adaptive")
-    assert s.solver == Solver(gtol=1e-6, maxiter=20000, history=20)
+    assert s.solver == Solver(gtol=1e-6, maxiter=20000, history=40)
     assert s.force is s.pole is s.pressure is s.curvature is s.linkers is None
 
     s = scene_from_dict(
