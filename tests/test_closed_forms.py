@@ -266,7 +266,14 @@ def test_tether_converges_with_nodes():
     at second order (successive differences fall ~4x per doubling) and the
     radius and force converge to within 0.1% / 0.2% of R0 / f0.  The force's
     limit is ~0.1% above f0 on this finite patch (it was 0.4% on a 4x smaller
-    one): a finite-patch effect, not a discretisation error."""
+    one): a finite-patch effect, not a discretisation error.
+
+    The nodes stay on the tether start's graded distribution
+    (``mesh.distribution = "uniform"``: no re-gridding), a fixed family of
+    grids.  Adaptive grids are rebuilt from each solution, so their sequence
+    is not a refinement family and the energy differences carry the grid's
+    own noise: measured at gtol 1e-7, orders 1.95 and 1.25 adaptive, 1.98 and
+    1.92 on the fixed grids."""
     r0 = analytic.tether_radius(KAPPA, LAM)
     f0 = analytic.tether_force(KAPPA, LAM)
     h = 3000.0
@@ -274,7 +281,8 @@ def test_tether_converges_with_nodes():
     for n in (200, 400, 800, 1600):
         # Solved to 1e-7: at the default 1e-6 the 1600-node energy moves by
         # 0.02 pN nm with the tolerance, a fifth of the difference measured.
-        eq = solve(scene(nodes=n, pole={"height": h}, solver={"gtol": 1e-7}))
+        eq = solve(scene(nodes=n, pole={"height": h}, solver={"gtol": 1e-7},
+                         mesh={"nodes": n, "distribution": "uniform"}))
         assert pole_held(eq, h, 1e-6)
         assert eq.scaled_gradient <= eq.scene.solver.gtol
         p = eq.profile
