@@ -43,8 +43,9 @@ SCENES = {
                      "linkers": {"stiffness": 0.1, "density": 1.0e-6, "bond_length": 0.5, "zeta": 0.01}},
     "bud_0.005": _bud(0.005),
     "bud_0.01": _bud(0.01),
-    # (At C = 0.016 the bud closes to a 1.4 nm neck, on which energymin's coarse
-    # stages cross themselves; docs/cross-validation.md.)
+    # (At C = 0.016 the bud closes to a 1.4 nm neck: energymin converges on it,
+    # but at 100 nodes its pole height is 0.88% from the BVP's, outside the
+    # 0.5% bound; docs/cross-validation.md.)
     "bud_0.015": _bud(0.015),
 }
 
