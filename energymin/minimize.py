@@ -228,6 +228,11 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         if sg <= gtol or nit >= maxiter or restarts >= max_restarts:
             break
         restarts += 1
+    return _verdict(problem, x, value, grad, gtol, nit, nfev, f"scipy: {message}", restarts=restarts)
+
+
+def _verdict(problem, x, value, grad, gtol, iterations, evaluations, why, restarts=0, hessian_products=0):
+    """The :class:`Minimum` at x, judged by the scaled gradient."""
     sg = problem.scaled_gradient(x, grad)
     converged = bool(sg <= gtol and numpy.isfinite(value))
     verdict = "converged" if converged else f"not converged (scaled gradient {sg:.3g} > {gtol:.3g})"
@@ -236,10 +241,11 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         energy=float(value),
         scaled_gradient=float(sg),
         converged=converged,
-        iterations=nit,
-        evaluations=nfev,
+        iterations=int(iterations),
+        evaluations=int(evaluations),
         restarts=restarts,
-        message=f"{verdict}; scipy: {message}",
+        message=f"{verdict}; {why}",
+        hessian_products=int(hessian_products),
     )
 
 
@@ -289,20 +295,8 @@ def _trust_krylov(problem, x0, gtol, maxiter, precondition):
         )
     x = x0 + T @ res.x
     value, grad = value_and_grad(problem.energy)(x)
-    sg = problem.scaled_gradient(x, grad)
-    converged = bool(sg <= gtol and numpy.isfinite(value))
-    verdict = "converged" if converged else f"not converged (scaled gradient {sg:.3g} > {gtol:.3g})"
-    return Minimum(
-        x=x,
-        energy=float(value),
-        scaled_gradient=float(sg),
-        converged=converged,
-        iterations=int(res.nit),
-        evaluations=state["nfev"],
-        restarts=0,
-        message=f"{verdict}; scipy trust-krylov: {res.message}",
-        hessian_products=state["nhev"],
-    )
+    return _verdict(problem, x, value, grad, gtol, res.nit, state["nfev"], f"scipy trust-krylov: {res.message}",
+                    hessian_products=state["nhev"])
 
 
 def check_gradient(problem, x, step=1e-6, rtol=1e-5):

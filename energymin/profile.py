@@ -257,10 +257,15 @@ def profile_for_area(psi, dt, area):
     -------
     Profile
     """
+    scale, r_unit = _area_scale(psi, dt, area)
+    return Profile(psi, scale * dt, r=scale * r_unit)
+
+
+def _area_scale(psi, dt, area):
+    """The length scale L of :func:`lengths_for_area` and the radii at L = 1."""
     r_unit = _cumsum0(dt * np.cos(psi))
     g = np.sum(np.pi * (r_unit[:-1] + r_unit[1:]) * dt)
-    scale = np.sqrt(area / g)
-    return Profile(psi, scale * dt, r=scale * r_unit)
+    return np.sqrt(area / g), r_unit
 
 
 def lengths_for_area(psi, dt, area):
@@ -285,10 +290,7 @@ def lengths_for_area(psi, dt, area):
     lengths : (n,) float
         Segment lengths, nm.
     """
-    dr = dt * np.cos(psi)
-    r = _cumsum0(dr)
-    g = np.sum(np.pi * (r[:-1] + r[1:]) * dt)
-    return np.sqrt(area / g) * dt
+    return _area_scale(psi, dt, area)[0] * dt
 
 
 def angles_from_points(r, z):
