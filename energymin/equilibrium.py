@@ -98,6 +98,9 @@ class Equilibrium:
     message : str
     hessian_products : int
         Hessian-vector products (``solver.method = "trust-krylov"`` only).
+    crosses_itself : bool
+        Two non-adjacent segments of the profile cross or touch (the
+        membrane overlaps itself: not an embedded surface).
     """
 
     scene: object
@@ -117,6 +120,7 @@ class Equilibrium:
     stages: list = field(default_factory=list)
     wall_time_s: float = 0.0
     hessian_products: int = 0
+    crosses_itself: bool = False
     message: str = ""
 
     @property
@@ -143,12 +147,6 @@ class Equilibrium:
     def neck_radius(self):
         """Narrowest radius beyond the overhang, nm, or None without one."""
         return neck_radius(self.profile.r, self.x)
-
-    @property
-    def crosses_itself(self):
-        """True if two non-adjacent segments of the profile cross or touch
-        (the membrane overlaps itself: not an embedded surface)."""
-        return bool(len(self_intersections(self.profile.r, self.profile.z)))
 
     @property
     def edge_fraction(self):
@@ -250,7 +248,7 @@ def _solve_mechanics(scene, dt, x, phi, multiplier, tally, coat=None):
         tally.evaluations += m.evaluations
         tally.hessian_products += m.hessian_products
         x = m.x
-        gap = float(prob.profile(x).z[0] - h)
+        gap = float(prob.profile(x).pole_height - h)
         multiplier = multiplier - mu * gap
         tally.pole_iterations = k + 1
         if abs(gap) <= max(POLE_TOL, gtol) * abs(h):
@@ -456,7 +454,8 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
     parts["total"] = float(sum(parts.values()))
     converged = bool(m.converged and ok)
     notes = [m.message]
-    if len(self_intersections(p.r, p.z)):
+    crosses = bool(len(self_intersections(p.r, p.z)))
+    if crosses:
         notes.append("the profile crosses itself (the membrane overlaps; the model has no steric repulsion)")
     edge = _edge_fraction(scene, p)
     if edge < EXHAUSTED_EDGE:
@@ -501,4 +500,5 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
         wall_time_s=time.perf_counter() - t_start,
         message="; ".join(notes),
         hessian_products=tally.hessian_products,
+        crosses_itself=crosses,
     )
