@@ -44,14 +44,15 @@ def _cmd_run(args):
 
     scene = _load(args.scene, args.nodes)
     if args.accuracy is not None:
-        from . import accuracy
+        from .accuracy import settings_for
+        from .scene import with_changes
 
         try:
-            changes = accuracy.settings_for(args.accuracy)
+            changes = settings_for(args.accuracy)
         except ValueError as exc:
             print(f"energymin: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        scene = accuracy.apply(scene, args.accuracy)
+        scene = with_changes(scene, changes)
         if not args.quiet:
             print(f"--accuracy {args.accuracy:g}: {', '.join(f'{k} = {v:g}' for k, v in changes.items())}"
                   " (docs/accuracy.md)", file=sys.stderr)
