@@ -2,7 +2,7 @@
 
     python benchmarks/accuracy_study.py [--quick] [-o DIR]
 
-Two runs of :func:`energymin.bench.run_bench`:
+Two runs of :func:`energymin.verify.bench.run_bench`:
 
 1. *resolution*: every reference problem at 50-800 nodes with the default
    solver and with ``solver.gtol = 1e-4`` (5 repeats): error against nodes
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy
 
-from energymin import bench
+from energymin.verify import bench
 
 RESOLUTION_NODES = (50, 100, 200, 400, 800)
 SETTINGS_NODES = (100, 400)

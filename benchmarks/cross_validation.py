@@ -1,4 +1,4 @@
-"""Cross-validation of energymin against the shape equations (energymin.bvp).
+"""Cross-validation of energymin against the shape equations (energymin.verify.bvp).
 
 For each static scene: solve it with energymin (the scene's own mesh.nodes,
 or --nodes), solve the shape equations with scipy's solve_bvp from that
@@ -23,15 +23,15 @@ from pathlib import Path
 
 import numpy
 
-from energymin import analytic
-from energymin.bvp import solve_scene
-from energymin.equilibrium import solve
+from energymin.physics import closed_forms
+from energymin.verify.bvp import solve_scene
+from energymin.solvers.equilibrium import solve
 from energymin.scene import load_scene, scene_from_dict, with_changes
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
 KAPPA = 370.26
-F0 = analytic.tether_force(KAPPA, 0.01)
+F0 = closed_forms.tether_force(KAPPA, 0.01)
 
 
 def _bud(c):
@@ -85,7 +85,7 @@ def scene_of(name):
 
 
 def _max_normal_distance(ra, za, rb, zb):
-    from energymin.compare import max_normal_distance
+    from energymin.verify.compare import max_normal_distance
 
     return max_normal_distance(ra, za, rb, zb)
 

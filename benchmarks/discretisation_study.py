@@ -21,7 +21,7 @@ Sections (``--sections``):
    against point sampling C at the nodes and against integrating (H - C)^2
    exactly over each cell (the form the package used before cc8fb32);
 5. conditioning: the exact Hessian at the solution, raw, with the diagonal
-   and with the Gauss-Newton preconditioner (:mod:`energymin.precondition`),
+   and with the Gauss-Newton preconditioner (:mod:`energymin.solvers.precondition`),
    L-BFGS iterations with each, and the iterations of the package's
    minimiser with either preconditioner on four scenes;
 6. the unknowns: segment angles against node coordinates (r_i, z_i).
@@ -41,18 +41,20 @@ import autograd.numpy as anp
 import numpy
 from scipy.optimize import minimize as scipy_minimize
 
-from energymin import analytic, grid, guess
-from energymin.equilibrium import solve
-from energymin.fields import CoatStep
-from energymin.minimize import minimize
-from energymin.problem import Problem
-from energymin.profile import angles_from_points, build_profile
+from energymin.physics import closed_forms
+from energymin.solvers import grid
+from energymin.solvers import guess
+from energymin.solvers.equilibrium import solve
+from energymin.physics.fields import CoatStep
+from energymin.solvers.minimizer import minimize
+from energymin.solvers.problem import Problem
+from energymin.physics.profile import angles_from_points, build_profile
 from energymin.scene import scene_from_dict
-from energymin.terms import bending, tension
+from energymin.physics.terms import bending, tension
 
 try:  # the Gauss-Newton preconditioner (energymin >= e1bde48)
-    from energymin.precondition import Preconditioner, gauss_newton
-    from energymin.terms import Term
+    from energymin.solvers.precondition import Preconditioner, gauss_newton
+    from energymin.physics.terms import Term
 except ImportError:  # pragma: no cover - older package
     Preconditioner = gauss_newton = Term = None
 
@@ -192,7 +194,7 @@ def sphere_nodes(n, spacing):
     """Polar angles of n + 1 nodes on a half great circle, pole to pole.
 
     ``uniform``: equal arcs.  ``graded``: the package's graded distribution
-    (:func:`energymin.grid.graded`, half the nodes in the first quarter of
+    (:func:`energymin.solvers.grid.graded`, half the nodes in the first quarter of
     the arc, neighbour ratio <= 1.3).  ``smooth``: a smooth map
     u - 0.4 sin(2 pi u) / (2 pi) (spacing varies by a factor 2.3).
     """
@@ -226,7 +228,7 @@ def sphere_study(ns=(16, 32, 64, 128, 256, 512), spacings=("uniform", "graded", 
     the fitted orders {spacing: {quantity: order}}.
     """
     rows, orders = [], {}
-    exact = analytic.sphere_bending_energy(KAPPA)
+    exact = closed_forms.sphere_bending_energy(KAPPA)
     for sp in spacings:
         sub = []
         for n in ns:
@@ -294,7 +296,7 @@ def cylinder_study(radius=73.0, length=1000.0, n_tube=50):
     p = build_profile(psi, lengths, psi_end=-0.5 * numpy.pi)
     tube = numpy.arange(41, r.size - 1)
     e = KAPPA * numpy.sum(p.H[tube] ** 2 * p.cell_area[tube])
-    exact = analytic.cylinder_bending_energy(KAPPA, radius, numpy.sum(p.cell_length[tube]))
+    exact = closed_forms.cylinder_bending_energy(KAPPA, radius, numpy.sum(p.cell_length[tube]))
     return {
         "energy_relative_error": float(abs(e / exact - 1.0)),
         "max_c1_R": float(numpy.max(numpy.abs(p.c1[tube])) * radius),
@@ -330,7 +332,7 @@ def point_force_study(nodes=(50, 100, 200, 400, 800), ref_nodes=1600, force=0.1)
                 }
             )
     sc = ref.scene
-    linear = analytic.point_force_height_disc(
+    linear = closed_forms.point_force_height_disc(
         force, sc.membrane.kappa, sc.membrane.tension, numpy.sqrt(sc.membrane.area / numpy.pi)
     )
     orders = {}
@@ -393,8 +395,8 @@ def tether_study(nodes=(50, 100, 200, 400, 800), ref_nodes=1600):
         "R_ref": R_ref,
         "f_ref": f_ref,
         "ref_converged": ref.converged,
-        "R0": analytic.tether_radius(sc.membrane.kappa, sc.membrane.tension),
-        "f0": analytic.tether_force(sc.membrane.kappa, sc.membrane.tension),
+        "R0": closed_forms.tether_radius(sc.membrane.kappa, sc.membrane.tension),
+        "f0": closed_forms.tether_force(sc.membrane.kappa, sc.membrane.tension),
     }
     return rows, _orders(rows, ("force_error", "radius_error")), info
 
@@ -430,8 +432,8 @@ def edge_stress_study(areas=(1.0e7, 4.0e7, 1.6e8), nodes=400, height=6000.0, edg
                 "nodes": nodes,
                 "R_mid": R,
                 "R_spread": float(numpy.ptp(r[mid])),
-                "R_over_R0_m1": R / analytic.tether_radius(kappa, lam) - 1.0,
-                "F_over_f0_m1": eq.pole_force / analytic.tether_force(kappa, lam) - 1.0,
+                "R_over_R0_m1": R / closed_forms.tether_radius(kappa, lam) - 1.0,
+                "F_over_f0_m1": eq.pole_force / closed_forms.tether_force(kappa, lam) - 1.0,
                 "sigma_over_lambda0_m1": sigma / lam - 1.0,
                 "edge_stress_over_lambda0": kappa * c1e**2 / (4.0 * lam),
                 "converged": eq.converged,
@@ -623,7 +625,7 @@ def coat_study(nodes=(100, 200, 400, 800), ref_nodes=3200, widths=(None, 50265.0
 def hessian_spectrum(problem, x):
     """Eigenvalues of the exact Hessian (autograd), raw and diagonally preconditioned.
 
-    The preconditioned unknowns are those of :func:`energymin.minimize.minimize`:
+    The preconditioned unknowns are those of :func:`energymin.solvers.minimizer.minimize`:
     x = y * s, s_j = sqrt(min D / D_j), D the stiffness estimate, so the
     Hessian in y is S H S.
     """
@@ -653,11 +655,11 @@ def gauss_newton_spectrum(problem, x):
 
 
 def lbfgs(problem, x0, precondition="diagonal", gtol=GTOL, maxiter=20000, history=20):
-    """One scipy L-BFGS-B run as in energymin.minimize (same stop rule, no restarts).
+    """One scipy L-BFGS-B run as in energymin.solvers.minimizer (same stop rule, no restarts).
 
     ``precondition``: "none" (x = x0 + y), "diagonal" (x = x0 + y s,
     s_j = sqrt(min D / D_j), D the stiffness estimate) or "gauss-newton"
-    (the package's :class:`~energymin.precondition.Preconditioner`).
+    (the package's :class:`~energymin.solvers.precondition.Preconditioner`).
     Returns (iterations, scaled gradient reached, energy, reached gtol).
     """
     x0 = numpy.asarray(x0, float)
@@ -776,7 +778,7 @@ def confined_force_scene(nodes, distribution="adaptive", gtol=GTOL, force=0.1):
 
 def preconditioner_study(nodes=200, runs=(("tether", GTOL), ("tether", TETHER_GTOL), ("point force", GTOL),
                                          ("bud", GTOL), ("confined force", GTOL))):
-    """Iterations of the package's minimiser (:func:`energymin.minimize.minimize`,
+    """Iterations of the package's minimiser (:func:`energymin.solvers.minimizer.minimize`,
     restarts included) to ``gtol`` with the diagonal and the Gauss-Newton
     preconditioner, from the same start: the package's starting guess on the
     final distribution of an adaptive solve, for the final problem of that

@@ -13,8 +13,8 @@ bleb under "paper": that solve stops, and says why.
 import argparse
 import time
 
-from energymin import bench
-from energymin.equilibrium import solve
+from energymin.verify import bench
+from energymin.solvers.equilibrium import solve
 from energymin.scene import with_changes
 
 

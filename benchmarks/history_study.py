@@ -10,8 +10,8 @@ median wall time of 5 fresh solves, iterations and evaluations.
 import statistics
 import time
 
-from energymin import bench
-from energymin.equilibrium import solve
+from energymin.verify import bench
+from energymin.solvers.equilibrium import solve
 from energymin.scene import with_changes
 
 

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy
 
-from energymin.equilibrium import solve
+from energymin.solvers.equilibrium import solve
 from energymin.scene import load_scene, with_changes
-from energymin.simulate import _coat, _phi_field, simulate
+from energymin.app.simulate import _coat, _phi_field, simulate
 
 SCENE = Path(__file__).resolve().parents[1] / "examples" / "wt_bud" / "wt_bud.toml"
 

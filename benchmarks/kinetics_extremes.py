@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy
 
 from energymin.scene import load_scene, with_changes
-from energymin.simulate import simulate
+from energymin.app.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 

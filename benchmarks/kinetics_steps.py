@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy
 
 from energymin.scene import load_scene, with_changes
-from energymin.simulate import simulate
+from energymin.app.simulate import simulate
 
 SCENE = Path(__file__).resolve().parents[1] / "examples" / "wt_bud" / "wt_bud.toml"
 DURATION = 640.0

@@ -25,9 +25,9 @@ import numpy
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from energymin.bvp import _Model, solve_scene  # noqa: E402
-from energymin.compare import max_normal_distance  # noqa: E402
-from energymin.equilibrium import solve  # noqa: E402
+from energymin.verify.bvp import _Model, solve_scene  # noqa: E402
+from energymin.verify.compare import max_normal_distance  # noqa: E402
+from energymin.solvers.equilibrium import solve  # noqa: E402
 from energymin.scene import with_changes  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))

@@ -23,8 +23,8 @@ import time
 import autograd.core as core
 from autograd import value_and_grad
 
-from energymin import bench
-from energymin.equilibrium import solve
+from energymin.verify import bench
+from energymin.solvers.equilibrium import solve
 
 
 def _where(filename):

@@ -1,14 +1,16 @@
-"""The --accuracy presets (energymin.accuracy) reach their accuracy on the
-reference problems whose closed forms or fine references energymin.bench
+"""The --accuracy presets (energymin.scene.accuracy) reach their accuracy on the
+reference problems whose closed forms or fine references energymin.verify.bench
 uses (the measurements behind the table are in docs/accuracy.md)."""
 
 import json
 
 import pytest
 
-from energymin import accuracy, analytic, bench
-from energymin.cli import main
-from energymin.equilibrium import solve
+from energymin.scene import accuracy
+from energymin.physics import closed_forms
+from energymin.verify import bench
+from energymin.app.cli import main
+from energymin.solvers.equilibrium import solve
 from energymin.scene import with_changes
 
 
@@ -42,7 +44,7 @@ def test_one_percent_preset_on_the_bud():
 def test_tenth_percent_preset_tether_force():
     prob, scene, eq = solved("tether", 0.001)
     assert scene.mesh.nodes == 400
-    f0 = analytic.tether_force(scene.membrane.kappa, scene.membrane.tension)
+    f0 = closed_forms.tether_force(scene.membrane.kappa, scene.membrane.tension)
     assert abs(eq.pole_force / f0 - 1.0) < 0.001
 
 

@@ -6,7 +6,8 @@ import numpy as np
 
 import pytest
 
-from energymin import bench, cli
+from energymin.verify import bench
+from energymin.app import cli
 
 NODES = (40, 60)
 
@@ -104,7 +105,7 @@ def test_bench_scenes_are_the_example_scenes():
     examples are not installed with the package); they must not drift."""
     from pathlib import Path
 
-    from energymin import bench
+    from energymin.verify import bench
     from energymin.scene import load_scene
 
     examples = Path(__file__).resolve().parents[1] / "examples"
@@ -142,7 +143,7 @@ def test_settings_axis_makes_one_group_per_setting(tmp_path):
 
 
 def test_cli_bench_rejects_bad_setting(capsys):
-    from energymin.cli import main
+    from energymin.app.cli import main
 
     assert main(["bench", "--problems", "sphere", "--nodes", "40", "--gtol", "0"]) == 2
     assert "solver.gtol" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""The shape equations solved by solve_bvp (energymin.bvp) against energymin
+"""The shape equations solved by solve_bvp (energymin.verify.bvp) against energymin
 and against closed forms.
 
 Energymin runs at test resolution (100 nodes); the BVP at tol 1e-6.  The
@@ -12,17 +12,17 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin import analytic
-from energymin.bvp import BvpError, check_static, solve_scene
-from energymin.cli import main
-from energymin.compare import max_normal_distance
-from energymin.equilibrium import solve
+from energymin.physics import closed_forms
+from energymin.verify.bvp import BvpError, check_static, solve_scene
+from energymin.app.cli import main
+from energymin.verify.compare import max_normal_distance
+from energymin.solvers.equilibrium import solve
 from energymin.scene import load_scene, scene_from_dict, with_changes
 
 NODES = 100
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 KAPPA = 370.26
-F0 = analytic.tether_force(KAPPA, 0.01)
+F0 = closed_forms.tether_force(KAPPA, 0.01)
 
 
 def _bud(c):
@@ -102,13 +102,13 @@ def test_tether_closed_forms():
     assert res.pole_height == pytest.approx(3000.0, rel=1e-9)
     # The fixed-area patch's natural edge condition raises the edge tension (docs/model.md).
     assert res.edge_tension > lam0 * 1.001
-    assert res.pole_force == pytest.approx(analytic.tether_force(k, res.edge_tension), rel=1e-6)
+    assert res.pole_force == pytest.approx(closed_forms.tether_force(k, res.edge_tension), rel=1e-6)
     mid = numpy.argmin(numpy.abs(res.z - 2000.0))  # the middle of the tube
-    assert res.r[mid] == pytest.approx(analytic.tether_radius(k, res.edge_tension), rel=1e-3)
+    assert res.r[mid] == pytest.approx(closed_forms.tether_radius(k, res.edge_tension), rel=1e-3)
     paper = solve_scene(scene)  # the scene's default edge condition, from energymin's own paper solution
     assert paper.converged
     assert paper.edge_tension == pytest.approx(lam0, rel=1e-9)
-    assert paper.pole_force == pytest.approx(analytic.tether_force(k, lam0), rel=1e-6)
+    assert paper.pole_force == pytest.approx(closed_forms.tether_force(k, lam0), rel=1e-6)
     assert res.pole_force > paper.pole_force
 
 
@@ -118,7 +118,7 @@ def test_small_force_linear_response():
                              "force": {"value": 0.05}, "mesh": {"nodes": 60}})
     res = solve_scene(scene)
     assert res.converged
-    linear = analytic.point_force_height_disc(0.05, scene.membrane.kappa, 0.001, res.r[-1])
+    linear = closed_forms.point_force_height_disc(0.05, scene.membrane.kappa, 0.001, res.r[-1])
     assert res.pole_height == pytest.approx(linear, rel=1e-4)
 
 

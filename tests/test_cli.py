@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin import io
-from energymin.cli import main
+from energymin.output import io
+from energymin.app.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

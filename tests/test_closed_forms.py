@@ -1,4 +1,4 @@
-"""Equilibria against the closed forms of the model (energymin.analytic).
+"""Equilibria against the closed forms of the model (energymin.physics.closed_forms).
 
 Seed convention W = kappa (H - C)^2 + lambda: a long tether has radius
 R0 = sqrt(kappa / (4 lambda)) and force f0 = 2 pi sqrt(kappa lambda); small
@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from autograd import grad
 
-from energymin import analytic
-from energymin.equilibrium import solve
+from energymin.physics import closed_forms
+from energymin.solvers.equilibrium import solve
 from energymin.scene import scene_from_dict, with_changes
-from energymin.simulate import simulate
-from energymin.units import KBT
+from energymin.app.simulate import simulate
+from energymin.physics.units import KBT
 
 KAPPA = 370.26
 LAM = 0.01
@@ -65,8 +65,8 @@ def test_tether_radius_and_force(tension, height):
     eq = tether(height, tension)
     assert eq.converged, eq.message
     assert pole_held(eq, height)
-    r0 = analytic.tether_radius(KAPPA, tension)
-    f0 = analytic.tether_force(KAPPA, tension)
+    r0 = closed_forms.tether_radius(KAPPA, tension)
+    f0 = closed_forms.tether_force(KAPPA, tension)
     p = eq.profile
     tube = (p.z > 0.4 * height) & (p.z < 0.6 * height)
     seg = tube[:-1] & tube[1:]
@@ -90,7 +90,7 @@ def test_tether_force_below_overdrive_and_relaxing_to_f0():
     (~630 nm) -- and then
     relaxes to f0 in a damped oscillation (0.99 f0 at 1200 nm): closer at
     1500 and 3000 nm than at 1000 nm."""
-    f0 = analytic.tether_force(KAPPA, LAM)
+    f0 = closed_forms.tether_force(KAPPA, LAM)
     forces = {}
     for h in (1000.0, 1500.0, 3000.0):
         eq = tether(h)
@@ -117,7 +117,7 @@ def test_pole_height_control_linear_regime_matches_force_control():
     h = 10.0
     eq = solve(scene(pole={"height": h}))
     assert eq.converged and pole_held(eq, h)
-    compliance = analytic.point_force_height_disc(1.0, KAPPA, LAM, patch_radius(eq))
+    compliance = closed_forms.point_force_height_disc(1.0, KAPPA, LAM, patch_radius(eq))
     assert eq.pole_force == pytest.approx(h / compliance, rel=5e-3)
 
 
@@ -131,7 +131,7 @@ def test_small_force_height_clamped_disc():
     R = patch_radius(eq)
     # the fixed-area patch's edge moves inward a negligible amount
     assert abs(eq.profile.r[-1] - R) < 1e-6 * R
-    z0 = analytic.point_force_height_disc(F_SMALL, KAPPA, LAM, R)
+    z0 = closed_forms.point_force_height_disc(F_SMALL, KAPPA, LAM, R)
     assert eq.pole_height > 0
     assert eq.pole_height == pytest.approx(z0, rel=1e-2), (eq.pole_height, z0)
 
@@ -148,7 +148,7 @@ def test_small_force_linear_and_symmetric():
 def test_small_force_profile_clamped_disc():
     eq = pushed(F_SMALL)
     R = patch_radius(eq)
-    zf = analytic.point_force_profile_disc(F_SMALL, KAPPA, LAM, R)
+    zf = closed_forms.point_force_profile_disc(F_SMALL, KAPPA, LAM, R)
     p = eq.profile
     sel = (p.r >= 50.0) & (p.r <= 2000.0)
     assert sel.sum() >= 20
@@ -174,7 +174,7 @@ def test_small_force_with_uniform_linker_confinement(phi):
     phi_value = 1.0 / (1.0 + lk.zeta) if phi is None else phi
     np.testing.assert_allclose(eq.phi, phi_value, rtol=1e-12)
     k = lk.density * lk.stiffness * phi_value
-    z0 = analytic.point_force_height_confined(F_SMALL, KAPPA, LAM, k)
+    z0 = closed_forms.point_force_height_confined(F_SMALL, KAPPA, LAM, k)
     p = eq.profile
     # the patch is large: the deflection has died out long before the edge
     assert np.max(np.abs(p.z[p.r > 0.25 * patch_radius(eq)])) < 1e-4 * z0
@@ -277,7 +277,7 @@ def test_converged_flag_true_is_a_small_gradient():
 def test_tether_force_extension_barrier():
     """Force-extension under pole-height control: linear at small h, a smooth
     maximum above f0, then relaxation to f0 (Derenyi et al. 2002)."""
-    f0 = analytic.tether_force(KAPPA, LAM)
+    f0 = closed_forms.tether_force(KAPPA, LAM)
     hs = [50.0, 200.0, 400.0, 600.0, 800.0, 900.0, 1000.0, 1200.0, 2000.0, 3000.0]
     f = np.array([tether(h).pole_force for h in hs]) / f0
     k = np.argmax(f)
@@ -301,8 +301,8 @@ def test_tether_converges_with_nodes():
     is not a refinement family and the energy differences carry the grid's
     own noise: measured at gtol 1e-7, orders 1.95 and 1.25 adaptive, 1.98 and
     1.92 on the fixed grids."""
-    r0 = analytic.tether_radius(KAPPA, LAM)
-    f0 = analytic.tether_force(KAPPA, LAM)
+    r0 = closed_forms.tether_radius(KAPPA, LAM)
+    f0 = closed_forms.tether_force(KAPPA, LAM)
     h = 3000.0
     energy, force, radius = [], [], []
     for n in (200, 400, 800, 1600):

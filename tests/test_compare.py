@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from energymin import compare
-from energymin.cli import main
-from energymin.model import coat_of
+from energymin.verify import compare
+from energymin.app.cli import main
+from energymin.physics.model import coat_of
 from energymin.scene import load_scene, scene_from_dict, with_changes
 
 R = 100.0  # nm: the length unit of the "foreign" non-dimensional file
@@ -82,7 +82,7 @@ def foreign_files(tmp_path_factory):
 @pytest.fixture(scope="module")
 def bleb_run(tmp_path_factory):
     """The bleb example (pressure, linkers at steady state) at 60 nodes."""
-    from energymin.run import run_scene
+    from energymin.app.run import run_scene
 
     out = tmp_path_factory.mktemp("bleb") / "bleb60"
     scene = with_changes(load_scene("examples/bleb/bleb.toml"), {"mesh.nodes": 60})
@@ -181,7 +181,7 @@ def test_discrete_energy_reproduces_a_run(bleb_run):
 
 def test_discrete_energy_reproduces_a_kinetics_run(tmp_path):
     """C follows the PS kinetics: the evaluation takes C and phi from profile.csv."""
-    from energymin.simulate import run_kinetics
+    from energymin.app.simulate import run_kinetics
 
     scene = with_changes(load_scene("examples/wt_bud/wt_bud.toml"), {"mesh.nodes": 60, "time.duration": 100.0})
     out = tmp_path / "kin"

@@ -1,5 +1,5 @@
 """The seed's edge condition lambda(S) = lambda0 ("paper") in the minimiser,
-against the boundary-value problem with the same condition (energymin.bvp),
+against the boundary-value problem with the same condition (energymin.verify.bvp),
 against the frame condition where the edge is flat, and in the kinetics.
 """
 
@@ -8,14 +8,14 @@ import json
 import numpy
 import pytest
 
-from energymin import analytic
-from energymin.bvp import solve_scene
-from energymin.cli import main
-from energymin.compare import max_normal_distance
-from energymin.edge import ClampedProblem
-from energymin.equilibrium import solve
+from energymin.physics import closed_forms
+from energymin.verify.bvp import solve_scene
+from energymin.app.cli import main
+from energymin.verify.compare import max_normal_distance
+from energymin.solvers.edge import ClampedProblem
+from energymin.solvers.equilibrium import solve
 from energymin.scene import scene_from_dict, with_changes
-from energymin.simulate import simulate
+from energymin.app.simulate import simulate
 
 KAPPA = 370.26
 
@@ -158,7 +158,7 @@ def test_tether_paper_force_is_f0_on_a_large_patch():
     the holding force tends to f0 = 2 pi sqrt(kappa lambda0) (the BVP gives f0
     to 2e-8); the frame condition's is 0.08% above."""
     d = {"name": "t", "membrane": {"kappa": KAPPA, "tension": 0.01, "area": 4.0e7}, "pole": {"height": 3000.0}}
-    f0 = analytic.tether_force(KAPPA, 0.01)
+    f0 = closed_forms.tether_force(KAPPA, 0.01)
     paper = solve(_scene(d, 100, "paper", gtol=1e-6))
     frame = solve(_scene(d, 100, "frame", gtol=1e-6))
     assert paper.converged and frame.converged

@@ -17,9 +17,9 @@ import tomllib
 
 import pytest
 
-from energymin import io
+from energymin.output import io
 from energymin.scene import scene_to_dict
-from energymin.sweep import load_sweep, run_sweep, sweep_from_dict
+from energymin.app.sweep import load_sweep, run_sweep, sweep_from_dict
 
 from conftest import EXAMPLES
 

@@ -11,12 +11,12 @@ import tempfile
 import numpy
 import pytest
 
-from energymin.equilibrium import solve
-from energymin.io import read_csv_table
-from energymin.model import coat_of
+from energymin.solvers.equilibrium import solve
+from energymin.output.io import read_csv_table
+from energymin.physics.model import coat_of
 from energymin.scene import with_changes
-from energymin.simulate import simulate
-from energymin.terms.bending import cell_bounds
+from energymin.app.simulate import simulate
+from energymin.physics.terms.bending import cell_bounds
 
 from conftest import EXAMPLES, load_script
 

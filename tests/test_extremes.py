@@ -1,4 +1,4 @@
-"""The extremes suite (energymin.extremes): at and beyond the seed's
+"""The extremes suite (energymin.verify.extremes): at and beyond the seed's
 parameter ranges every scene converges, with an energy that checks out, a
 small scaled gradient and an embedded profile, or stops and says why.
 
@@ -9,9 +9,10 @@ The fast subset runs here; the whole grid is a slow test
 import numpy as np
 import pytest
 
-from energymin import analytic, extremes
-from energymin.equilibrium import solve
-from energymin.units import KBT
+from energymin.physics import closed_forms
+from energymin.verify import extremes
+from energymin.solvers.equilibrium import solve
+from energymin.physics.units import KBT
 
 #: What each fast case must do: its status and, for a stop, words of the
 #: reason that name the physics.  A case that stops converging, or starts
@@ -66,7 +67,7 @@ def test_small_force_on_a_tense_membrane_is_the_clamped_disc(fast):
     """0.01 pN at lambda0 = 0.1 pN/nm: linear response (measured 0.07% off at 40 nodes)."""
     eq = fast["force F=0.01 lambda=0.1"][3]
     kappa, lam, R = _membrane(eq)
-    assert eq.pole_height == pytest.approx(analytic.point_force_height_disc(0.01, kappa, lam, R), rel=1e-2)
+    assert eq.pole_height == pytest.approx(closed_forms.point_force_height_disc(0.01, kappa, lam, R), rel=1e-2)
 
 
 def test_linkers_hold_30_pN_near_the_linear_confined_response(fast):
@@ -77,7 +78,7 @@ def test_linkers_hold_30_pN_near_the_linear_confined_response(fast):
     eq = fast["force F=30 k_lin=0.5 zeta=0.001"][3]
     kappa, lam, _ = _membrane(eq)
     lk = eq.scene.linkers
-    z_lin = analytic.point_force_height_confined(30.0, kappa, lam, lk.density * lk.stiffness / (1 + lk.zeta))
+    z_lin = closed_forms.point_force_height_confined(30.0, kappa, lam, lk.density * lk.stiffness / (1 + lk.zeta))
     assert eq.pole_height == pytest.approx(z_lin, rel=0.1)
     assert eq.phi[0] < eq.phi[-1] == pytest.approx(1 / (1 + lk.zeta))
 
@@ -97,7 +98,7 @@ def test_coarse_tether_holds_its_pole_near_f0(fast):
     eq = fast["tether nodes=20"][3]
     kappa, lam, _ = _membrane(eq)
     assert eq.pole_height == pytest.approx(3000.0, rel=1e-6)
-    assert eq.pole_force == pytest.approx(analytic.tether_force(kappa, lam), rel=0.1)
+    assert eq.pole_force == pytest.approx(closed_forms.tether_force(kappa, lam), rel=0.1)
 
 
 def test_linkers_hold_what_the_bare_membrane_cannot(fast):
@@ -122,7 +123,7 @@ def test_run_grid_and_table_of_one_case():
     assert row["status"] == "converged" and row["iterations"] > 0
     kappa, lam = 90.0 * KBT, 0.1
     R = float(np.sqrt(4.0e7 / np.pi))
-    assert row["pole_height"] == pytest.approx(analytic.point_force_height_disc(0.01, kappa, lam, R), rel=1e-2)
+    assert row["pole_height"] == pytest.approx(closed_forms.point_force_height_disc(0.01, kappa, lam, R), rel=1e-2)
     lines = extremes.format_table([row]).splitlines()
     cells = [c.strip() for c in lines[2].strip("|").split("|")]
     assert cells[:3] == [case.name, "40", "converged"]

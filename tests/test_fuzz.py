@@ -7,7 +7,7 @@ is generated and how to run the long profile:
 
     ENERGYMIN_FUZZ_REPORT=fuzz.json python -m pytest -m slow tests/test_fuzz.py
 
-The CLI is called in-process (energymin.cli.main with stdout and stderr
+The CLI is called in-process (energymin.app.cli.main with stdout and stderr
 captured, the current folder a fresh temporary folder per case); a handful
 of cases at the end run the real ``python -m energymin`` in a subprocess.
 """
@@ -35,8 +35,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from energymin import sweep as sweep_module
-from energymin.cli import main
+from energymin.app import sweep as sweep_module
+from energymin.app.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -80,7 +80,7 @@ def snapshot(folder: Path) -> dict:
 
 
 def run_cli(argv, cwd):
-    """``energymin.cli.main(argv)`` in ``cwd``; returns (code, stdout, stderr)."""
+    """``energymin.app.cli.main(argv)`` in ``cwd``; returns (code, stdout, stderr)."""
     out, err = _stdio.StringIO(), _stdio.StringIO()
     old = os.getcwd()
     os.chdir(cwd)
@@ -452,7 +452,7 @@ def user_world(tmp_path_factory):
     assert run_cli(["run", "scene.toml", "-o", "run_out", "--quiet"], root)[0] == 0
     assert run_cli(["run", "kin.toml", "-o", "kin_out", "--quiet"], root)[0] == 0
     from energymin.scene import load_scene
-    from energymin.simulate import simulate
+    from energymin.app.simulate import simulate
 
     simulate(load_scene(root / "kin.toml"), root / "kin_out.partial", progress=False)  # a checkpoint
     prof = numpy.loadtxt(root / "run_out" / "profile.csv", delimiter=",", skiprows=1, usecols=(1, 2))
@@ -475,7 +475,7 @@ def _copy_world(world, cwd):
 # --- corrupted output folders ----------------------------------------------------
 
 #: A corrupted checkpoint given to --resume is the reliability branch's (checkpoint
-#: validation, energymin.simulate.checkpoint_problem): exit 2, the partial run kept.
+#: validation, energymin.app.simulate.checkpoint_problem): exit 2, the partial run kept.
 CHECKPOINT_CASES = True
 CORRUPTIBLE = ["run_out/summary.json", "run_out/profile.csv", "kin_out/summary.json", "kin_out/profile.csv",
                "kin_out/timeseries.csv", "kin_out/result.npz", "sweep_out/sweep.csv"] + (

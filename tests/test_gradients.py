@@ -12,12 +12,13 @@ import pytest
 from autograd import grad
 from autograd.test_util import check_grads
 
-from energymin import fields, model
-from energymin.fields import CoatStep, MaterialField, UniformField
-from energymin.minimize import check_gradient
-from energymin.problem import Problem
+from energymin.physics import fields
+from energymin.physics import model
+from energymin.physics.fields import CoatStep, MaterialField, UniformField
+from energymin.solvers.minimizer import check_gradient
+from energymin.solvers.problem import Problem
 from energymin.scene import scene_from_dict
-from energymin.terms import bending, force, linkers, pressure, tension
+from energymin.physics.terms import bending, force, linkers, pressure, tension
 
 from conftest import central_difference
 

@@ -1,9 +1,9 @@
-"""Node distributions (energymin.grid)."""
+"""Node distributions (energymin.solvers.grid)."""
 
 import numpy as np
 import pytest
 
-from energymin import grid
+from energymin.solvers import grid
 
 
 def _limit_loops(t, d, n, max_ratio):

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from energymin import io
+from energymin.output import io
 
 
 class Boom(RuntimeError):

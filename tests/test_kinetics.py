@@ -6,11 +6,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from energymin import analytic
-from energymin.equilibrium import solve
+from energymin.physics import closed_forms
+from energymin.solvers.equilibrium import solve
 from energymin.scene import scene_from_dict
 from energymin.kinetics import linkers, lipids, noise
-from energymin.units import KBT
+from energymin.physics.units import KBT
 
 K_LIN, DELTA, K_ON = 0.1, 0.5, 0.1
 
@@ -85,7 +85,7 @@ def test_linker_step_stays_in_unit_interval_for_any_step(phi, z, dt, zeta, bell)
 
 def test_bell_form_rejects_unknown():
     with pytest.raises(ValueError, match="signed, absolute"):
-        analytic.bell_exponent(1.0, K_LIN, DELTA, KBT, "abs")
+        closed_forms.bell_exponent(1.0, K_LIN, DELTA, KBT, "abs")
 
 
 def test_linker_step_solves_the_ode():
@@ -443,6 +443,6 @@ def test_static_linker_fixed_point_uses_the_bell_form(bell):
     assert eq.converged, eq.message
     z = eq.profile.z
     assert z[0] < -10.0
-    numpy.testing.assert_allclose(eq.phi, analytic.phi_eq(z, 0.1, 2.0, 0.1, KBT, bell), atol=2e-5)
+    numpy.testing.assert_allclose(eq.phi, closed_forms.phi_eq(z, 0.1, 2.0, 0.1, KBT, bell), atol=2e-5)
     rest = 1.0 / 1.1
     assert (eq.phi[0] > rest) if bell == "signed" else (eq.phi[0] < rest)

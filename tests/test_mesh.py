@@ -1,4 +1,4 @@
-"""Physics checks of the revolved trimesh mesh (energymin.mesh)."""
+"""Physics checks of the revolved trimesh mesh (energymin.output.mesh)."""
 
 from pathlib import Path
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from energymin.mesh import (
+from energymin.output.mesh import (
     closed_mesh,
     polygon_factors,
     polyline_area_volume,

@@ -13,9 +13,9 @@ import functools
 import numpy as np
 import pytest
 
-from energymin.equilibrium import solve
-from energymin.mesh import polygon_factors, revolved_area_volume
-from energymin.profile import angles_from_points, build_profile
+from energymin.solvers.equilibrium import solve
+from energymin.output.mesh import polygon_factors, revolved_area_volume
+from energymin.physics.profile import angles_from_points, build_profile
 from energymin.scene import scene_from_dict
 
 N_THETA = (32, 64, 128)

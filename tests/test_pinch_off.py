@@ -13,8 +13,8 @@ import json
 import numpy
 import pytest
 
-from energymin import io
-from energymin.cli import main
+from energymin.output import io
+from energymin.app.cli import main
 
 SCENE = """
 name = "pinch"

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 from matplotlib.collections import LineCollection
 
-from energymin import io, plot
+from energymin.output import io
+from energymin.output import plot
 
 
 def cap_profile(R=60.0, theta0=2.0, r_edge=2000.0, n_cap=80, n_flat=60):

@@ -1,4 +1,4 @@
-"""The Gauss-Newton curvature estimates (energymin.precondition and the
+"""The Gauss-Newton curvature estimates (energymin.solvers.precondition and the
 terms' ``.curvature``) against the exact Hessian from autograd.
 
 - At the flat patch (x = 0) every residual vanishes (H = 0, z = 0, the pole
@@ -19,10 +19,11 @@ import pytest
 from autograd import hessian
 from scipy.linalg import cholesky, solve_triangular
 
-from energymin import grid, precondition
-from energymin.equilibrium import solve
-from energymin.model import build_terms
-from energymin.problem import Problem
+from energymin.solvers import grid
+from energymin.solvers import precondition
+from energymin.solvers.equilibrium import solve
+from energymin.physics.model import build_terms
+from energymin.solvers.problem import Problem
 from energymin.scene import scene_from_dict
 
 N = 30

@@ -2,7 +2,7 @@
 
 The load is p sigma(a) n on the region a < pressure.area of the material
 coordinate: not conservative, solved by the minimiser as a fixed point of a
-frozen ring force (energymin.terms.pressure, docs/model.md).  Checked here:
+frozen ring force (energymin.physics.terms.pressure, docs/model.md).  Checked here:
 
 - the minimiser converges to the BVP's solution of the same load at second
   order in the nodes, on a coat bud with the pressure on the coat;
@@ -21,14 +21,14 @@ import pytest
 from autograd import grad
 from scipy.integrate import solve_bvp
 
-from energymin.bvp import solve_scene
-from energymin.compare import max_normal_distance
-from energymin.equilibrium import solve
-from energymin.minimize import check_gradient
-from energymin.model import build_terms
-from energymin.problem import Problem
+from energymin.verify.bvp import solve_scene
+from energymin.verify.compare import max_normal_distance
+from energymin.solvers.equilibrium import solve
+from energymin.solvers.minimizer import check_gradient
+from energymin.physics.model import build_terms
+from energymin.solvers.problem import Problem
 from energymin.scene import SceneError, describe, scene_from_dict, with_changes
-from energymin.terms import pressure as pressure_term
+from energymin.physics.terms import pressure as pressure_term
 
 from conftest import central_difference
 
@@ -139,7 +139,7 @@ def test_slab_closure_alone_is_not_the_load(reference, monkeypatch):
     """Without the ring force the region's potential (a lid at the region's
     edge) cancels almost all of the lift: 273.0 nm against 300.7."""
     eq, res = reference
-    import energymin.bvp as bvp
+    import energymin.verify.bvp as bvp
 
     def slab_only(self, y):
         r, psi, a = y[0], y[2], y[3]

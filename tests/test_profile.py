@@ -1,4 +1,4 @@
-"""Discrete geometry of the polyline profile (energymin.profile, energymin.fields).
+"""Discrete geometry of the polyline profile (energymin.physics.profile, energymin.physics.fields).
 
 Every expected value is a property of the continuous surface (a sphere, a
 cylinder, a catenoid, a hemisphere) or an exact identity of the polyline;
@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from energymin import analytic
-from energymin.fields import CoatStep, MaterialField, UniformField
-from energymin.profile import angles_from_points, build_profile, lengths_for_area
-from energymin.terms import bending
+from energymin.physics import closed_forms
+from energymin.physics.fields import CoatStep, MaterialField, UniformField
+from energymin.physics.profile import angles_from_points, build_profile, lengths_for_area
+from energymin.physics.terms import bending
 
 R = 100.0  # nm
 KAPPA = 370.26  # pN nm
@@ -90,8 +90,8 @@ def test_pole_node_curvatures_agree_on_random_profile():
 # ------------------------------------------------------------------ closed sphere
 @pytest.mark.parametrize("spacing", [uniform, graded], ids=["uniform", "graded"])
 def test_closed_sphere_bending_energy_converges_second_order(spacing):
-    """The bending term (energymin.terms.bending) -> 4 pi kappa for a closed sphere."""
-    exact = analytic.sphere_bending_energy(KAPPA)
+    """The bending term (energymin.physics.terms.bending) -> 4 pi kappa for a closed sphere."""
+    exact = closed_forms.sphere_bending_energy(KAPPA)
     errs = []
     for n in NS:
         p = closed_sphere(n, spacing)
@@ -137,7 +137,7 @@ def test_cylinder_interior_nodes_exact():
     np.testing.assert_allclose(p.H[tube], 0.5 / radius, rtol=1e-12)
     length = np.sum(p.cell_length[tube])
     e = KAPPA * np.sum(p.H[tube] ** 2 * p.cell_area[tube])
-    exact = analytic.cylinder_bending_energy(KAPPA, radius, length)
+    exact = closed_forms.cylinder_bending_energy(KAPPA, radius, length)
     assert e == pytest.approx(exact, rel=1e-12)
     # the end node with psi_end = -pi/2 is a tube node too
     assert p.c1[-1] == 0.0

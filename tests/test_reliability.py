@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin import io
-from energymin.cli import main
+from energymin.output import io
+from energymin.app.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -203,7 +203,7 @@ class Crash(Exception):
 def _partial_run(tmp_path, text=KINETICS, crash_at=3):
     """A kinetics run 'killed' after step ``crash_at``: OUT.partial holds its checkpoint."""
     from energymin.scene import load_scene
-    from energymin.simulate import simulate, work_folder
+    from energymin.app.simulate import simulate, work_folder
 
     scene_file = _scene(tmp_path, text, "k.toml")
     out = tmp_path / "out"
@@ -359,7 +359,7 @@ def test_a_folder_locked_by_another_process_exits_2_naming_it(tmp_path, capsys):
     scene = _scene(tmp_path)
     out = tmp_path / "out"
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time\nfrom energymin import io\n"
+        [sys.executable, "-c", "import sys, time\nfrom energymin.output import io\n"
          f"with io.output_lock({str(out)!r}):\n    print('locked', flush=True)\n    time.sleep(60)\n"],
         env=_env(), stdout=subprocess.PIPE, text=True)
     try:
@@ -433,7 +433,7 @@ def test_a_worker_dies_with_its_parent(tmp_path, use_prctl):
     code = (
         "import os, subprocess, sys, time\n"
         "kid = subprocess.Popen([sys.executable, '-c', 'import os, time\\n"
-        "from energymin.sweep import _die_with_parent\\n"
+        "from energymin.app.sweep import _die_with_parent\\n"
         f"_die_with_parent(os.getppid(), use_prctl={use_prctl}, poll_s=0.1)\\n"
         "print(os.getpid(), flush=True)\\ntime.sleep(60)'])\n"
         "time.sleep(60)\n"
@@ -602,8 +602,8 @@ def test_sweep_folder_rules(tmp_path, capsys):
 def test_sweep_resume_discards_a_checkpoint_of_another_scene(tmp_path, capsys):
     """A kinetics point's OUT.partial from other point values is not continued."""
     from energymin.scene import with_changes
-    from energymin.simulate import simulate, work_folder
-    from energymin.sweep import load_sweep
+    from energymin.app.simulate import simulate, work_folder
+    from energymin.app.sweep import load_sweep
 
     text = SWEEP_KINETICS.replace("duration = 100.0", "duration = 8.0").replace(
         '"linkers.zeta" = [0.1, 0.3]', '"linkers.zeta" = [0.3]')
@@ -651,7 +651,7 @@ def test_a_kill_while_replacing_leaves_the_old_run_aside_and_the_next_write_clea
 FULL_DISK = r"""
 import json, os, sys
 from pathlib import Path
-from energymin.cli import main
+from energymin.app.cli import main
 
 disk, scene = Path(sys.argv[1]), sys.argv[2]
 out = disk / "out"

@@ -24,7 +24,7 @@ from energymin.scene import (
     validate_scene,
     with_changes,
 )
-from energymin.units import KBT
+from energymin.physics.units import KBT
 
 MEMBRANE = "[membrane]\nkappa = 370.26\n"
 TIME = "[time]\nduration = 960.0\nstep = 1.0\n"

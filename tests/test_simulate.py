@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin import io
+from energymin.output import io
 from energymin.scene import scene_from_dict, with_changes
-from energymin.simulate import CHECKPOINT, run_kinetics, self_touching, simulate
+from energymin.app.simulate import CHECKPOINT, run_kinetics, self_touching, simulate
 
 BASE = {
     "name": "kinetics",

@@ -9,9 +9,10 @@ the closed form, and with each other to the solver tolerance.
 import numpy as np
 import pytest
 
-from energymin import analytic, bench
-from energymin.equilibrium import solve
-from energymin.minimize import minimize
+from energymin.physics import closed_forms
+from energymin.verify import bench
+from energymin.solvers.equilibrium import solve
+from energymin.solvers.minimizer import minimize
 from energymin.scene import SceneError, with_changes
 
 NODES = 60
@@ -34,7 +35,7 @@ def test_small_force_same_equilibrium(changes):
     assert eq.pole_height == pytest.approx(ref.pole_height, rel=1e-5)
     assert eq.energy["total"] == pytest.approx(ref.energy["total"], rel=1e-6)
     m = eq.scene.membrane
-    exact = analytic.point_force_height_disc(bench.SMALL_FORCE, m.kappa, m.tension, float(eq.profile.r[-1]))
+    exact = closed_forms.point_force_height_disc(bench.SMALL_FORCE, m.kappa, m.tension, float(eq.profile.r[-1]))
     assert eq.pole_height == pytest.approx(exact, rel=1e-2)
 
 
@@ -51,7 +52,7 @@ def test_trust_krylov_tether_force():
     ref = solve(sc)
     eq = solve(with_changes(sc, {"solver.method": "trust-krylov"}))
     assert eq.converged, eq.message
-    f0 = analytic.tether_force(sc.membrane.kappa, sc.membrane.tension)
+    f0 = closed_forms.tether_force(sc.membrane.kappa, sc.membrane.tension)
     assert eq.pole_force == pytest.approx(f0, rel=1e-2)
     assert eq.pole_force == pytest.approx(ref.pole_force, rel=1e-4)
 

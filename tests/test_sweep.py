@@ -6,11 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from energymin import io
-from energymin.cli import main
-from energymin.run import run_scene
+from energymin.output import io
+from energymin.app.cli import main
+from energymin.app.run import run_scene
 from energymin.scene import SceneError, with_changes
-from energymin.sweep import RESULT_COLUMNS, load_sweep, point_folder_name
+from energymin.app.sweep import RESULT_COLUMNS, load_sweep, point_folder_name
 
 SMALL = """
 name = "small"
@@ -193,7 +193,7 @@ def test_example_sweeps_validate():
 
 
 def test_plot_sweep_writes_phase_map(local_run, capsys):
-    from energymin.plot import plot_sweep
+    from energymin.output.plot import plot_sweep
 
     _, out = local_run
     png = plot_sweep(out)

@@ -7,9 +7,9 @@
 * :mod:`energymin.kinetics.noise` - seeded initial and spatio-temporal noise on phi.
 
 Time enters only here: the shape is at mechanical equilibrium at each step
-(quasi-static); :mod:`energymin.simulate` alternates the two.
+(quasi-static); :mod:`energymin.app.simulate` alternates the two.
 """
 
-from . import linkers, lipids, noise
+from energymin.kinetics import linkers, lipids, noise
 
 __all__ = ["linkers", "lipids", "noise"]

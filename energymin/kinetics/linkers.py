@@ -21,7 +21,7 @@ The height enters signed, as the seed writes it (``bell="signed"``, the
 default of ``linkers.bell``): below the cortex (z < 0) the linkers bind
 longer than at rest.  ``bell="absolute"`` uses |z|: stretched or
 compressed, a linker lets go faster.  One function,
-:func:`energymin.analytic.bell_exponent`, decides the form for the update,
+:func:`energymin.physics.closed_forms.bell_exponent`, decides the form for the update,
 its steady state and the static linker fixed point alike.
 """
 
@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy
 
-from ..analytic import bell_exponent, phi_eq
-from ..units import KBT
+from energymin.physics.closed_forms import bell_exponent, phi_eq
+from energymin.physics.units import KBT
 
 __all__ = ["off_rate", "steady_state", "step"]
 
@@ -52,7 +52,7 @@ def off_rate(z, stiffness, bond_length, k_on, zeta, kbt=KBT, bell="signed"):
     kbt : float
         Thermal energy, pN nm.
     bell : {"signed", "absolute"}
-        z or |z| in the exponent (:func:`energymin.analytic.bell_exponent`).
+        z or |z| in the exponent (:func:`energymin.physics.closed_forms.bell_exponent`).
 
     Returns
     -------
@@ -64,7 +64,7 @@ def off_rate(z, stiffness, bond_length, k_on, zeta, kbt=KBT, bell="signed"):
 
 
 def steady_state(z, stiffness, bond_length, zeta, kbt=KBT, bell="signed"):
-    """Steady bound fraction phi_eq(z) (:func:`energymin.analytic.phi_eq`)."""
+    """Steady bound fraction phi_eq(z) (:func:`energymin.physics.closed_forms.phi_eq`)."""
     return phi_eq(numpy.asarray(z, dtype=float), stiffness, bond_length, zeta, kbt, bell)
 
 

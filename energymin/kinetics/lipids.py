@@ -400,7 +400,7 @@ def calibrate(t99, plateau_C=0.0125, C0=0.0026, K_m=1.0) -> dict:
     dict
         ``k_scr, K_m, k_P4, gamma, ps0`` (unrounded).
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # lazy: only calibrate() needs it; scene imports this module (start-up time)
 
     gamma = C0
     ps_star = plateau_C / C0

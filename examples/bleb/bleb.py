@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy
 
-from energymin import analytic
-from energymin.equilibrium import solve
-from energymin.run import write_and_plot
+from energymin.physics import closed_forms
+from energymin.solvers.equilibrium import solve
+from energymin.app.run import write_and_plot
 from energymin.scene import load_scene, with_changes
-from energymin.units import KBT
+from energymin.physics.units import KBT
 
 SCENE = Path(__file__).with_name("bleb.toml")
 
@@ -27,7 +27,7 @@ def run(nodes=None, outdir=None):
         scene = with_changes(scene, {"mesh.nodes": nodes})
     eq = solve(scene)
     lk = scene.linkers
-    steady = analytic.phi_eq(eq.profile.z, lk.stiffness, lk.bond_length, lk.zeta, KBT)
+    steady = closed_forms.phi_eq(eq.profile.z, lk.stiffness, lk.bond_length, lk.zeta, KBT)
     report = {
         "pole_height": eq.pole_height,
         "phi_pole": float(eq.phi[0]),

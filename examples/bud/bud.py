@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy
 
-from energymin.equilibrium import solve
-from energymin.run import write_and_plot
+from energymin.solvers.equilibrium import solve
+from energymin.app.run import write_and_plot
 from energymin.scene import load_scene, with_changes
 
 SCENE = Path(__file__).with_name("bud.toml")

@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy  # noqa: E402
 
 import paperlib as pl  # noqa: E402
-from energymin import analytic  # noqa: E402
+from energymin.physics import closed_forms  # noqa: E402
 from energymin.scene import with_changes  # noqa: E402
 
 STEM = "fig2"
@@ -47,9 +47,9 @@ def main(argv=None):
     forces = (2.0, 10.0) if q else (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0)
     base = pl.base("force", q)
     kappa, lam = base.membrane.kappa, base.membrane.tension
-    f0 = analytic.tether_force(kappa, lam)
+    f0 = closed_forms.tether_force(kappa, lam)
     data["f0_pN"] = f0
-    data["tether_radius_nm"] = analytic.tether_radius(kappa, lam)
+    data["tether_radius_nm"] = closed_forms.tether_radius(kappa, lam)
 
     # force x zeta, 16 min of kinetics each
     runs = {}

@@ -32,10 +32,11 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 
-from energymin import analytic, equilibrium  # noqa: E402
+from energymin.physics import closed_forms
+from energymin.solvers import equilibrium  # noqa: E402
 from energymin.scene import load_scene, with_changes  # noqa: E402
-from energymin.simulate import simulate  # noqa: E402
-from energymin.units import KBT  # noqa: E402
+from energymin.app.simulate import simulate  # noqa: E402
+from energymin.physics.units import KBT  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SCENES = HERE / "scenes"
@@ -178,7 +179,7 @@ def numbers(res):
 
 def phi_eq(z, scene):
     lk = scene.linkers
-    return analytic.phi_eq(z, lk.stiffness, lk.bond_length, lk.zeta, KBT)
+    return closed_forms.phi_eq(z, lk.stiffness, lk.bond_length, lk.zeta, KBT)
 
 
 def phi_eq_force(force, scene):

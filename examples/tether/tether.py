@@ -9,10 +9,10 @@ and 2 pi sqrt(kappa lambda), writes the output folder and its figures.
 import argparse
 from pathlib import Path
 
-from energymin import analytic
-from energymin.bench import tube_radius
-from energymin.equilibrium import solve
-from energymin.run import write_and_plot
+from energymin.physics import closed_forms
+from energymin.verify.bench import tube_radius
+from energymin.solvers.equilibrium import solve
+from energymin.app.run import write_and_plot
 from energymin.scene import load_scene, with_changes
 
 SCENE = Path(__file__).with_name("tether.toml")
@@ -27,9 +27,9 @@ def run(nodes=None, outdir=None):
     m = scene.membrane
     report = {
         "tube_radius": tube_radius(eq),
-        "tube_radius_exact": float(analytic.tether_radius(m.kappa, m.tension)),
+        "tube_radius_exact": float(closed_forms.tether_radius(m.kappa, m.tension)),
         "pole_force": eq.pole_force,
-        "pole_force_exact": float(analytic.tether_force(m.kappa, m.tension)),
+        "pole_force_exact": float(closed_forms.tether_force(m.kappa, m.tension)),
     }
     if outdir is not None:
         write_and_plot(eq, outdir, overwrite=True)  # the example's own folder; never a user's

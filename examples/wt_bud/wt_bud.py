@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 
 from energymin.scene import load_scene, with_changes
-from energymin.simulate import run_kinetics
+from energymin.app.simulate import run_kinetics
 
 SCENE = Path(__file__).with_name("wt_bud.toml")
 
@@ -27,7 +27,7 @@ def run(nodes=None, outdir="wt_bud_out", step=None):
     if changes:
         scene = with_changes(scene, changes)
     run_, summary = run_kinetics(scene, outdir, progress=False, overwrite=True)  # its own folder only
-    from energymin.plot import plot_run
+    from energymin.output.plot import plot_run
 
     plot_run(outdir)
     return run_, summary

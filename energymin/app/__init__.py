@@ -1,0 +1,1 @@
+"""The application: a static run, a kinetics run, sweeps and the command line."""

@@ -1,0 +1,1 @@
+"""Output folders and file formats, meshes of the revolved surface, figures."""

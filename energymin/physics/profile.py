@@ -1,0 +1,365 @@
+"""Geometry of an axisymmetric polyline profile.
+
+The membrane is a surface of revolution about the z axis.  Its generating
+curve (the *profile*) is a polyline of ``n + 1`` nodes from the pole
+(node 0, on the axis) to the patch edge (node ``n``, on the cortex plane
+z = 0).  The unknowns are the tangent angles of the ``n`` segments,
+
+    r' = cos(psi),  z' = sin(psi),
+
+so that the pole sits exactly on the axis (``r[0] = 0``) and the edge
+exactly on the plane (``z[n] = 0``) for any values of the unknowns.  The
+boundary conditions psi = 0 at the pole and at the edge enter the
+curvatures at the end nodes.
+
+Curvatures live on the nodes, on the *dual cell* of each node, which runs
+from the midpoint of the segment before it to the midpoint of the segment
+after it (half cells at the two ends).  With segment angles ``psi_j``
+(the exact tangent at the segment midpoint for a circle) and dual lengths
+``h_i = (l_{i-1} + l_i) / 2``:
+
+    c1_i = (psi_i - psi_{i-1}) / h_i          meridional curvature
+    c2_i = sin(psibar_i) / r_i                parallel curvature
+    H_i  = -(c1_i + c2_i) / 2                 mean curvature
+
+``psibar_i`` is the mean of the two adjacent segment angles.  At the pole
+``sin(psi)/r -> psi_s`` so ``c2_0 = c1_0``; the sign makes a cap that
+bulges toward +z have ``H > 0`` (a sphere of radius R: ``H = +1/R``).
+Each dual cell's area is the exact area of the two half frustums it spans,
+so the cell areas add up to the exact area of the revolved polyline.
+
+All functions are written for autograd: no in-place assignment, and every
+division by r is guarded with the double-``where`` idiom so that no NaN
+reaches a gradient.
+"""
+
+from functools import cached_property
+
+import autograd.numpy as np
+import numpy  # plain numpy for what is not differentiated (masks, inputs)
+
+__all__ = [
+    "Profile",
+    "build_profile",
+    "profile_for_area",
+    "lengths_for_area",
+    "angles_from_points",
+    "safe_divide",
+]
+
+
+def safe_divide(num, den, mask, fill):
+    """``num / den`` where ``mask`` is False, ``fill`` where it is True.
+
+    The double-``where`` idiom: the denominator is replaced by 1 under the
+    mask *before* dividing, so neither the value nor the gradient of the
+    discarded branch can be NaN or inf.
+
+    Parameters
+    ----------
+    num, den : (m,) float
+    mask : (m,) bool
+        Entries where the quotient is not to be formed.
+    fill : (m,) float or float
+        Value used where ``mask`` is True.
+    """
+    den_safe = np.where(mask, 1.0, den)
+    return np.where(mask, fill, num / den_safe)
+
+
+def _cumsum0(x):
+    """Cumulative sum with a leading zero: (n,) -> (n+1,)."""
+    return np.concatenate([np.zeros(1), np.cumsum(x)])
+
+
+class Profile:
+    """Nodes, curvatures, cell areas and volume of a polyline profile.
+
+    Each quantity is computed when it is first read and then kept, so an
+    energy that needs only some of them (a tether has no volume, a scene
+    without linkers no heights but the pole's) traces only those: under
+    autograd every operation not done is one not differentiated.  Build one
+    with :func:`build_profile` or :func:`profile_for_area`.
+
+    Attributes (n segments, n + 1 nodes, pole first)
+    -------------------------------------------------
+    r : (n+1,) node radii, nm; r[0] = 0
+    z : (n+1,) node heights, nm; z[-1] = 0
+    pole_height : scalar, z[0], nm
+    s : (n+1,) arclength from the pole at the nodes, nm
+    psi : (n,) segment tangent angles, rad
+    lengths : (n,) segment lengths, nm
+    psi_node : (n+1,) tangent angle at the nodes, rad
+    cell_length : (n+1,) dual-cell arclength h_i, nm
+    c1 : (n+1,) meridional curvature d psi / ds, 1/nm
+    c2 : (n+1,) parallel curvature sin(psi) / r, 1/nm (c1 at a pole)
+    H : (n+1,) mean curvature, 1/nm, positive for a cap toward +z
+    cell_area : (n+1,) dual-cell areas, nm^2
+    a_node : (n+1,) area coordinate (area from the pole) at the nodes, nm^2
+    a_mid : (n,) area coordinate at the segment midpoints, nm^2
+    area : scalar, total area, nm^2
+    volume : scalar, volume between the surface and z = 0, nm^3
+    excess_area : scalar, area - pi r_edge^2, nm^2
+    """
+
+    def __init__(self, psi, lengths, closed=False, psi_end=0.0, r=None):
+        self.psi = psi
+        self.lengths = lengths
+        self.closed = closed
+        self.psi_end = psi_end
+        if r is not None:
+            self.__dict__["r"] = r
+
+    @property
+    def n(self):
+        """Number of segments."""
+        return self.psi.shape[0]
+
+    @cached_property
+    def dz(self):
+        """(n,) height change along each segment, nm."""
+        return self.lengths * np.sin(self.psi)
+
+    @cached_property
+    def r(self):
+        return _cumsum0(self.lengths * np.cos(self.psi))
+
+    @cached_property
+    def z(self):
+        zc = _cumsum0(self.dz)
+        return zc - zc[-1]
+
+    @cached_property
+    def pole_height(self):
+        return -np.sum(self.dz)
+
+    @cached_property
+    def s(self):
+        return _cumsum0(self.lengths)
+
+    @cached_property
+    def cell_length(self):
+        zero = np.zeros(1)
+        half = np.concatenate([zero, 0.5 * self.lengths, zero])  # (n+2,)
+        return half[:-1] + half[1:]
+
+    @cached_property
+    def c1(self):
+        zero = np.zeros(1)
+        psi_ext = np.concatenate([zero, self.psi, np.ones(1) * self.psi_end])  # pole, segments, edge
+        return (psi_ext[1:] - psi_ext[:-1]) / self.cell_length
+
+    @cached_property
+    def psi_node(self):
+        psi = self.psi
+        return np.concatenate([np.zeros(1), 0.5 * (psi[:-1] + psi[1:]), np.ones(1) * self.psi_end])
+
+    @cached_property
+    def c2(self):
+        on_axis = numpy.zeros(self.n + 1, dtype=bool)
+        on_axis[0] = True
+        if self.closed:
+            on_axis[-1] = True
+        # At a pole sin(psi)/r -> d psi/ds: both principal curvatures agree.
+        return safe_divide(np.sin(self.psi_node), self.r, on_axis, self.c1)
+
+    @cached_property
+    def H(self):
+        return -0.5 * (self.c1 + self.c2)
+
+    @cached_property
+    def _half_areas(self):
+        # Exact areas of the half frustums on each side of a node.
+        r = self.r
+        r_mid = 0.5 * (r[:-1] + r[1:])
+        area_lo = np.pi * (r[:-1] + r_mid) * 0.5 * self.lengths  # half segment after node j
+        area_hi = np.pi * (r_mid + r[1:]) * 0.5 * self.lengths  # half segment before node j+1
+        return r_mid, area_lo, area_hi
+
+    @cached_property
+    def cell_area(self):
+        _, lo, hi = self._half_areas
+        zero = np.zeros(1)
+        return np.concatenate([lo, zero]) + np.concatenate([zero, hi])
+
+    @cached_property
+    def a_node(self):
+        _, lo, hi = self._half_areas
+        return _cumsum0(lo + hi)
+
+    @cached_property
+    def a_mid(self):
+        return self.a_node[:-1] + self._half_areas[1]
+
+    @cached_property
+    def area(self):
+        return self.a_node[-1]
+
+    @cached_property
+    def volume(self):
+        # Volume between the surface and the plane z = 0, from the edge to
+        # the pole: sum of pi r^2 dz over the frustums (exact for the polyline).
+        r = self.r
+        return -np.sum(np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3.0 * self.dz)
+
+    @cached_property
+    def excess_area(self):
+        # area - pi r_edge^2 as a sum of non-negative terms: per segment
+        # pi (r_j + r_j+1) (l_j - dr_j) = 2 pi r_mid l_j (1 - cos psi_j).
+        # Exact for the polyline and free of the cancellation of the difference.
+        r_mid = self._half_areas[0]
+        return np.sum(4.0 * np.pi * r_mid * self.lengths * np.sin(0.5 * self.psi) ** 2)
+
+
+def build_profile(psi, lengths, closed=False, psi_end=0.0):
+    """The geometry of a polyline profile (computed lazily).
+
+    Parameters
+    ----------
+    psi : (n,) float
+        Tangent angle of each segment, rad, measured from the +r direction
+        toward +z.  A cap bulging toward +z has ``psi < 0``.
+    lengths : (n,) float
+        Segment lengths, nm, all > 0.
+    closed : bool
+        If True the last node is a second pole on the axis (a closed
+        surface such as a sphere); otherwise it is the patch edge.
+    psi_end : float
+        Tangent angle at the last node (0 at a patch edge, -pi at the far
+        pole of a closed profile traversed as psi decreases).
+
+    Returns
+    -------
+    Profile
+        The geometry; see the attributes of :class:`Profile`.  The edge
+        node is placed on z = 0 (``z[-1] == 0``).
+    """
+    return Profile(psi, lengths, closed, psi_end)
+
+
+def profile_for_area(psi, dt, area):
+    """The profile of segment angles ``psi`` on a patch of prescribed area.
+
+    Same as ``build_profile(psi, lengths_for_area(psi, dt, area))``, with
+    the radii of the unit-scale profile reused (fewer traced operations).
+
+    Parameters
+    ----------
+    psi : (n,) float
+        Segment angles, rad.
+    dt : (n,) float
+        Fractions of the total arclength, positive, summing to 1.
+    area : float
+        Total membrane area of the patch, nm^2.
+
+    Returns
+    -------
+    Profile
+    """
+    scale, r_unit = _area_scale(psi, dt, area)
+    return Profile(psi, scale * dt, r=scale * r_unit)
+
+
+def _area_scale(psi, dt, area):
+    """The length scale L of :func:`lengths_for_area` and the radii at L = 1."""
+    r_unit = _cumsum0(dt * np.cos(psi))
+    g = np.sum(np.pi * (r_unit[:-1] + r_unit[1:]) * dt)
+    return np.sqrt(area / g), r_unit
+
+
+def lengths_for_area(psi, dt, area):
+    """Segment lengths that give a profile of prescribed total area.
+
+    The segment lengths are ``L * dt`` with a common scale ``L``.  The area
+    of the revolved polyline is homogeneous of degree 2 in ``L``, so
+    ``L = sqrt(area / g(psi))`` where ``g`` is the area at ``L = 1``.  This
+    keeps the patch a fixed piece of material while its edge radius is free.
+
+    Parameters
+    ----------
+    psi : (n,) float
+        Segment angles, rad.
+    dt : (n,) float
+        Fractions of the total arclength, positive, summing to 1.
+    area : float
+        Total membrane area of the patch, nm^2.
+
+    Returns
+    -------
+    lengths : (n,) float
+        Segment lengths, nm.
+    """
+    return _area_scale(psi, dt, area)[0] * dt
+
+
+def angles_from_points(r, z):
+    """Segment angles and lengths of a polyline given by its nodes.
+
+    Not for differentiated code (it uses arctan2); used to sample analytic
+    shapes and to read profiles written by other codes.
+
+    Parameters
+    ----------
+    r, z : (n+1,) float
+        Node coordinates from the pole, nm.
+
+    Returns
+    -------
+    psi : (n,) float
+        Segment angles in (-pi, pi], unwrapped to be continuous, rad.
+    lengths : (n,) float
+        Segment lengths, nm.
+    """
+    dr = numpy.diff(numpy.asarray(r, float))
+    dz = numpy.diff(numpy.asarray(z, float))
+    lengths = numpy.hypot(dr, dz)
+    if numpy.any(lengths <= 0):
+        raise ValueError("profile has repeated nodes (a segment of zero length)")
+    psi = numpy.unwrap(numpy.arctan2(dz, dr))
+    return psi, lengths
+
+
+def self_intersections(r, z, chunk=256):
+    """Pairs of non-adjacent segments of a polyline that cross or touch.
+
+    Plain numpy, not for differentiated code.  A profile whose segments
+    cross is not an embedded surface: two parts of the membrane overlap,
+    which the energy (it has no steric repulsion) does not forbid.
+
+    Parameters
+    ----------
+    r, z : (n+1,) float
+        Node coordinates from the pole, nm.
+    chunk : int
+        Segments tested against all others at a time (memory O(chunk n)).
+
+    Returns
+    -------
+    (m, 2) int
+        Segment index pairs (i, j), i + 2 <= j, whose closed segments
+        intersect; empty (0, 2) for an embedded profile.
+    """
+    p = numpy.stack([numpy.asarray(r, float), numpy.asarray(z, float)], axis=1)
+    a, b = p[:-1], p[1:]
+    n = a.shape[0]
+
+    def orient(p0, p1, q):
+        return (p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1]) - (p1[..., 1] - p0[..., 1]) * (q[..., 0] - p0[..., 0])
+
+    found = []
+    for start in range(0, n, chunk):
+        i = numpy.arange(start, min(start + chunk, n))
+        ai, bi = a[i][:, None, :], b[i][:, None, :]
+        aj, bj = a[None, :, :], b[None, :, :]
+        d1, d2 = orient(ai, bi, aj), orient(ai, bi, bj)
+        d3, d4 = orient(aj, bj, ai), orient(aj, bj, bi)
+        cross = (d1 * d2 <= 0) & (d3 * d4 <= 0)
+        # collinear disjoint segments pass the sign test: require overlapping boxes
+        lo = numpy.minimum(ai, bi), numpy.minimum(aj, bj)
+        hi = numpy.maximum(ai, bi), numpy.maximum(aj, bj)
+        boxes = numpy.all((lo[0] <= hi[1]) & (lo[1] <= hi[0]), axis=-1)
+        jj = numpy.arange(n)[None, :]
+        cross &= boxes & (jj >= i[:, None] + 2)
+        ii, jx = numpy.nonzero(cross)
+        found.append(numpy.stack([i[ii], jx], axis=1))
+    return numpy.concatenate(found) if found else numpy.zeros((0, 2), int)

@@ -1,0 +1,63 @@
+"""Helfrich bending energy with spontaneous curvature.
+
+    E_b = integral of kappa (H - C)^2 dA
+
+in the seed's convention (no factor 1/2; ``kappa`` is twice the standard
+modulus, a closed sphere costs 4 pi kappa).  The Gaussian-curvature term is
+left out: for a patch of fixed topology with psi = 0 at its edge and
+uniform kbar it is a constant (Gauss-Bonnet).
+
+H is constant on each node's dual cell.  Where there is a coat, C varies
+inside a cell; it enters through its exact average over the cell's range of
+the area coordinate, Cbar_i = (int_i C da) / A_i
+(:meth:`~energymin.physics.fields.CoatStep.integrals`):
+
+    E_b = kappa * sum_i A_i (H_i - Cbar_i)^2.
+
+The coat area is then exact however the edge falls between nodes.  Integrating
+(H - C)^2 exactly instead would add kappa sum_i A_i Var_i(C), the variance of
+C inside each cell, which a cell-constant H cannot follow: measured on a
+coat bud it was the dominant error (order 1.4 instead of 1.9, 40 times the
+energy error at 800 nodes; docs/discretisation.md, section 4).
+"""
+
+import autograd.numpy as np
+
+from energymin.physics.terms import Term
+
+__all__ = ["energy", "term", "cell_bounds"]
+
+
+def cell_bounds(profile):
+    """Area coordinates of the dual-cell boundaries, (n+2,) nm^2."""
+    zero = np.zeros(1)
+    return np.concatenate([zero, profile.a_mid, np.ones(1) * profile.area])
+
+
+def energy(profile, kappa, coat=None):
+    """Bending energy, pN nm.
+
+    Parameters
+    ----------
+    profile : Profile
+    kappa : float
+        Bending modulus, pN nm (seed convention).
+    coat : CoatStep, ScaledCoat or None
+        Spontaneous curvature on the material coordinate.
+    """
+    H = profile.H
+    if coat is None:
+        return kappa * np.sum(H**2 * profile.cell_area)
+    int_c, _ = coat.integrals(cell_bounds(profile), profile.a_node)
+    c_bar = int_c / profile.cell_area
+    return kappa * np.sum((H - c_bar) ** 2 * profile.cell_area)
+
+
+def curvature(lin, kappa):
+    """Gauss-Newton estimate 2 kappa dH^T diag(A) dH of the bending Hessian, (n, n)."""
+    return 2.0 * kappa * (lin.dH.T * lin.profile.cell_area) @ lin.dH
+
+
+def term(kappa, coat=None):
+    """Bind the parameters: a :class:`~energymin.physics.terms.Term` of the profile alone."""
+    return Term(lambda profile: energy(profile, kappa, coat), lambda lin: curvature(lin, kappa))

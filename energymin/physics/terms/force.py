@@ -1,0 +1,56 @@
+"""Point force at the pole, and pole-height control.
+
+A force F (pN, positive outward) at the pole does work F z_pole:
+E_f = -F z_pole.
+
+Pole-height control prescribes z_pole = h.  It is imposed by an augmented
+Lagrangian, E_h = -f (z_pole - h) + mu/2 (z_pole - h)^2, whose multiplier
+f converges to the force that holds the pole (positive when it pulls
+outward); see :mod:`energymin.solvers.equilibrium`.
+"""
+
+import numpy
+
+from energymin.physics.terms import Term
+
+__all__ = ["energy", "term", "pole_constraint", "pole_constraint_term"]
+
+
+def energy(profile, force):
+    """Point-force energy, pN nm."""
+    return -force * profile.pole_height
+
+
+def term(force):
+    """Bind the parameters: a function of the profile alone."""
+    return Term(lambda profile: energy(profile, force))
+
+
+def pole_constraint(profile, height, multiplier, stiffness):
+    """Augmented-Lagrangian energy of the constraint z_pole = height, pN nm.
+
+    Parameters
+    ----------
+    height : float
+        Prescribed pole height, nm.
+    multiplier : float
+        Current estimate of the holding force, pN.
+    stiffness : float
+        Penalty stiffness mu, pN/nm.
+    """
+    gap = profile.pole_height - height
+    return -multiplier * gap + 0.5 * stiffness * gap**2
+
+
+def pole_constraint_curvature(lin, stiffness):
+    """The penalty's Gauss-Newton Hessian mu dz0^T dz0 (rank one), (n, n)."""
+    row = lin.dz[0]
+    return stiffness * numpy.outer(row, row)
+
+
+def pole_constraint_term(height, multiplier, stiffness):
+    """Bind the parameters: a :class:`~energymin.physics.terms.Term` of the profile alone."""
+    return Term(
+        lambda profile: pole_constraint(profile, height, multiplier, stiffness),
+        lambda lin: pole_constraint_curvature(lin, stiffness),
+    )

@@ -1,0 +1,64 @@
+"""Settings that reach a requested accuracy: ``energymin run --accuracy 0.01``.
+
+:data:`PRESETS` maps a relative error to the node count and solver
+tolerance that reached it on every reference problem of ``energymin bench``
+(tether radius and force, small force with and without linkers, pressure
+bleb with linkers, coat bud; docs/accuracy.md has the measurements, the
+command that made them and the times):
+
+* 1% (``0.01``): 100 nodes, ``solver.gtol`` 1e-4. Worst measured error
+  -0.44% (the coat bud's energy); the bud at 50 nodes was -1.06%.
+* 0.1% (``0.001``): 400 nodes, ``solver.gtol`` 1e-6. Worst +0.086% (the
+  tether force, whose 0.08% floor is the fixed-area patch's bent-edge
+  correction, docs/model.md); at 200 nodes the bud's energy was -0.12%.
+
+A target between two presets gets the finer one. Finer than 0.1% is not
+offered: the tether's finite-patch floor (0.08%) is not a discretisation
+error, so no node count guarantees it; set ``mesh.nodes`` and
+``solver.gtol`` yourself (the bench tables show what they give).
+"""
+
+from energymin.scene import with_changes
+
+__all__ = ["PRESETS", "settings_for", "apply"]
+
+#: Relative error -> dotted scene changes, measured (docs/accuracy.md).
+PRESETS = {
+    0.01: {"mesh.nodes": 100, "solver.gtol": 1e-4},
+    0.001: {"mesh.nodes": 400, "solver.gtol": 1e-6},
+}
+
+
+def settings_for(target):
+    """The dotted scene changes for a relative error ``target``.
+
+    Parameters
+    ----------
+    target : float
+        Wanted relative error, in [0.001, 1).
+
+    Returns
+    -------
+    dict
+        ``{"mesh.nodes": N, "solver.gtol": g}`` of the loosest preset at
+        least as accurate as ``target``.
+
+    Raises
+    ------
+    ValueError
+        Outside [0.001, 1), with the allowed range in the message.
+    """
+    target = float(target)
+    finest = min(PRESETS)
+    if not (finest <= target < 1.0):
+        raise ValueError(
+            f"--accuracy must be a relative error in [{finest:g}, 1) (measured presets: "
+            f"{', '.join(f'{k:g}' for k in sorted(PRESETS, reverse=True))}); got {target:g}"
+        )
+    key = max(k for k in PRESETS if k <= target)
+    return dict(PRESETS[key])
+
+
+def apply(scene, target):
+    """The scene with the node count and tolerance of :func:`settings_for`."""
+    return with_changes(scene, settings_for(target))
