@@ -61,6 +61,7 @@ from energymin.physics import model
 from energymin.app.run import profile_columns, summarize
 from energymin.solvers.equilibrium import EXHAUSTED_EDGE, solve
 from energymin.physics.fields import CoatStep, MaterialField, ScaledCoat
+from energymin.physics.profile import self_contact
 from energymin.kinetics import lipids as ps_kinetics
 from energymin.kinetics import linkers as linker_kinetics
 from energymin.kinetics import noise as noise_model
@@ -108,26 +109,9 @@ def material_grid(scene, n):
 
 
 def self_touching(r, z, gap):
-    """True where two far-apart parts of the profile come within ``gap``.
-
-    "Far apart" is more than 2 pi gap of arclength: a smooth turn of radius
-    gap brings its ends no closer than 2 gap, so only a real contact of two
-    parts of the membrane (a closing neck) counts.  Distances from every
-    node to every segment, vectorised (O(n^2) memory).
-    """
-    p = numpy.stack([r, z], axis=1)
-    s = numpy.concatenate([[0.0], numpy.cumsum(numpy.hypot(numpy.diff(r), numpy.diff(z)))])
-    a, b = p[:-1], p[1:]
-    ab = b - a
-    L2 = numpy.maximum(numpy.sum(ab * ab, axis=1), 1e-300)
-    d = p[:, None, :] - a[None, :, :]
-    t = numpy.clip(numpy.sum(d * ab[None], axis=2) / L2[None], 0.0, 1.0)
-    closest = a[None] + t[..., None] * ab[None]
-    dist = numpy.linalg.norm(p[:, None, :] - closest, axis=2)
-    s_seg = s[:-1][None, :] + t * numpy.sqrt(L2)[None, :]
-    near = numpy.abs(s[:, None] - s_seg) <= 2.0 * numpy.pi * gap
-    dist = numpy.where(near, numpy.inf, dist)
-    return bool(numpy.min(dist) < gap)
+    """True where two far-apart parts of the profile come within ``gap``
+    (:func:`energymin.physics.profile.self_contact`: the pinch-off test)."""
+    return self_contact(r, z, gap)
 
 
 @dataclass

@@ -37,6 +37,7 @@ from functools import cached_property
 
 import autograd.numpy as np
 import numpy  # plain numpy for what is not differentiated (masks, inputs)
+from scipy.spatial import cKDTree
 
 __all__ = [
     "Profile",
@@ -45,6 +46,8 @@ __all__ = [
     "lengths_for_area",
     "angles_from_points",
     "safe_divide",
+    "self_intersections",
+    "self_contact",
 ]
 
 
@@ -319,47 +322,120 @@ def angles_from_points(r, z):
     return psi, lengths
 
 
-def self_intersections(r, z, chunk=256):
+def _orient(p0, p1, q):
+    """Twice the signed area of the triangle (p0, p1, q); arrays of points (..., 2)."""
+    return (p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1]) - (p1[..., 1] - p0[..., 1]) * (q[..., 0] - p0[..., 0])
+
+
+def _segments_cross(a, b, c, d):
+    """Whether closed segments ab and cd meet (touching counts); (m, 2) arrays, (m,) bool."""
+    d1, d2 = _orient(a, b, c), _orient(a, b, d)
+    d3, d4 = _orient(c, d, a), _orient(c, d, b)
+    cross = (d1 * d2 <= 0) & (d3 * d4 <= 0)
+    # collinear disjoint segments pass the sign test: require overlapping boxes
+    boxes = numpy.all((numpy.minimum(a, b) <= numpy.maximum(c, d)) & (numpy.minimum(c, d) <= numpy.maximum(a, b)),
+                      axis=-1)
+    return cross & boxes
+
+
+def _near_pairs(points, radii):
+    """Pairs (i, j) with |points[j] - points[i]| <= radii[i], from a k-d tree.
+
+    Parameters
+    ----------
+    points : (m, 2) float
+    radii : (m,) float
+
+    Returns
+    -------
+    (k, 2) int
+        Every such pair once per i that finds it (i may equal j).
+    """
+    tree = cKDTree(points)
+    hits = tree.query_ball_point(points, radii)
+    counts = numpy.fromiter((len(h) for h in hits), dtype=int, count=len(hits))
+    if counts.sum() == 0:
+        return numpy.zeros((0, 2), int)
+    i = numpy.repeat(numpy.arange(len(hits)), counts)
+    j = numpy.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+    return numpy.stack([i, j], axis=1)
+
+
+def self_intersections(r, z):
     """Pairs of non-adjacent segments of a polyline that cross or touch.
 
     Plain numpy, not for differentiated code.  A profile whose segments
     cross is not an embedded surface: two parts of the membrane overlap,
     which the energy (it has no steric repulsion) does not forbid.
 
+    Two segments of lengths l_i >= l_j can meet only if their midpoints are
+    within l_i of each other, so each segment is tested only against the
+    midpoints a k-d tree finds within its own length: O(n log n) for a
+    profile whose neighbouring segments have comparable lengths, instead of
+    testing all n^2 pairs.
+
     Parameters
     ----------
     r, z : (n+1,) float
         Node coordinates from the pole, nm.
-    chunk : int
-        Segments tested against all others at a time (memory O(chunk n)).
 
     Returns
     -------
     (m, 2) int
         Segment index pairs (i, j), i + 2 <= j, whose closed segments
-        intersect; empty (0, 2) for an embedded profile.
+        intersect, sorted; empty (0, 2) for an embedded profile.
     """
     p = numpy.stack([numpy.asarray(r, float), numpy.asarray(z, float)], axis=1)
     a, b = p[:-1], p[1:]
-    n = a.shape[0]
+    if len(a) < 3:
+        return numpy.zeros((0, 2), int)
+    lengths = numpy.hypot(*(b - a).T)
+    pairs = _near_pairs(0.5 * (a + b), lengths * (1.0 + 1e-9) + 1e-12)
+    pairs = numpy.sort(pairs, axis=1)
+    pairs = pairs[pairs[:, 1] >= pairs[:, 0] + 2]
+    pairs = numpy.unique(pairs, axis=0)
+    i, j = pairs.T
+    return pairs[_segments_cross(a[i], b[i], a[j], b[j])]
 
-    def orient(p0, p1, q):
-        return (p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1]) - (p1[..., 1] - p0[..., 1]) * (q[..., 0] - p0[..., 0])
 
-    found = []
-    for start in range(0, n, chunk):
-        i = numpy.arange(start, min(start + chunk, n))
-        ai, bi = a[i][:, None, :], b[i][:, None, :]
-        aj, bj = a[None, :, :], b[None, :, :]
-        d1, d2 = orient(ai, bi, aj), orient(ai, bi, bj)
-        d3, d4 = orient(aj, bj, ai), orient(aj, bj, bi)
-        cross = (d1 * d2 <= 0) & (d3 * d4 <= 0)
-        # collinear disjoint segments pass the sign test: require overlapping boxes
-        lo = numpy.minimum(ai, bi), numpy.minimum(aj, bj)
-        hi = numpy.maximum(ai, bi), numpy.maximum(aj, bj)
-        boxes = numpy.all((lo[0] <= hi[1]) & (lo[1] <= hi[0]), axis=-1)
-        jj = numpy.arange(n)[None, :]
-        cross &= boxes & (jj >= i[:, None] + 2)
-        ii, jx = numpy.nonzero(cross)
-        found.append(numpy.stack([i[ii], jx], axis=1))
-    return numpy.concatenate(found) if found else numpy.zeros((0, 2), int)
+def self_contact(r, z, gap):
+    """True where two far-apart parts of the profile come within ``gap``.
+
+    "Far apart" is more than 2 pi gap of arclength: a smooth turn of radius
+    gap brings its ends no closer than 2 gap, so only a real contact of two
+    parts of the membrane (a closing neck) counts.  A node can be within gap
+    of a segment only if it is within gap + l/2 of the segment's midpoint,
+    so a k-d tree of the nodes gives the candidates: O(n log n) while the
+    segments are longer than the gap; where they are much shorter, each
+    segment finds its ~2 gap / l neighbours along the curve as candidates
+    (benchmarks/self_contact_scaling.py).
+
+    Parameters
+    ----------
+    r, z : (n+1,) float
+        Node coordinates from the pole, nm.
+    gap : float
+        Contact distance, nm.
+
+    Returns
+    -------
+    bool
+    """
+    p = numpy.stack([numpy.asarray(r, float), numpy.asarray(z, float)], axis=1)
+    a, b = p[:-1], p[1:]
+    ab = b - a
+    lengths = numpy.hypot(*ab.T)
+    s = numpy.concatenate([[0.0], numpy.cumsum(lengths)])
+    hits = cKDTree(p).query_ball_point(0.5 * (a + b), gap + 0.5 * lengths)
+    counts = numpy.fromiter((len(h) for h in hits), dtype=int, count=len(hits))
+    if counts.sum() == 0:
+        return False
+    seg = numpy.repeat(numpy.arange(len(hits)), counts)
+    node = numpy.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+    L2 = numpy.maximum(lengths[seg] ** 2, 1e-300)
+    d = p[node] - a[seg]
+    t = numpy.clip(numpy.sum(d * ab[seg], axis=1) / L2, 0.0, 1.0)
+    dist = numpy.linalg.norm(p[node] - (a[seg] + t[:, None] * ab[seg]), axis=1)
+    s_seg = s[seg] + t * lengths[seg]
+    far = numpy.abs(s[node] - s_seg) > 2.0 * numpy.pi * gap
+    return bool(numpy.any(far & (dist < gap)))
