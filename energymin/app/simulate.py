@@ -56,6 +56,7 @@ from energymin.physics import closed_forms
 from energymin.solvers import grid
 from energymin.output import io
 from energymin.output.names import CHECKPOINT_FILE
+from energymin.output.progress import Progress
 from energymin.output import mesh
 from energymin.physics import model
 from energymin.app.run import profile_columns, summarize
@@ -573,33 +574,6 @@ def _clean_work(work):
             p.unlink(missing_ok=True)
 
 
-class _Progress:
-    """A one-line progress display on stderr (only on a terminal)."""
-
-    def __init__(self, total, enabled):
-        self.total = total
-        self.enabled = enabled and sys.stderr.isatty()
-        self.start = time.perf_counter()
-
-    def update(self, state, row):
-        if not self.enabled:
-            return
-        k = state.step
-        frac = k / self.total
-        bar = "#" * int(30 * frac)
-        phi = "" if row["phi_pole"] is None else f" phi_pole {row['phi_pole']:.3f}"
-        elapsed = time.perf_counter() - self.start
-        sys.stderr.write(
-            f"\r[{bar:<30}] step {k}/{self.total} t {state.t:8.1f} s z_max {row['z_max']:8.2f} nm{phi}"
-            f" {elapsed:6.1f} s"
-        )
-        sys.stderr.flush()
-
-    def close(self):
-        if self.enabled:
-            sys.stderr.write("\n")
-
-
 def _initial_state(scene):
     n = scene.mesh.nodes - 1
     a_mat = material_grid(scene, n)
@@ -666,7 +640,7 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
     rng.bit_generator.state = state.rng_state
     stop_reason = "completed"
     ok = True
-    bar = _Progress(tm.steps, progress)
+    bar = Progress(tm.steps, progress, unit="step", label=scene.name, initial=state.step)
     while state.step < tm.steps:
         if state.step > 0 and state.step % tm.regrid_every == 0 and scene.mesh.distribution == "adaptive":
             x, dt_grid = _regrid(scene, eq)
@@ -712,7 +686,8 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
                 state.shapes.append(_shape(state.t, eq))
         if on_step is not None:
             on_step(state, row)
-        bar.update(state, row)
+        bar.update(t=f"{state.t:g} s", z_max=f"{row['z_max']:.1f} nm",
+                   phi_pole=None if row["phi_pole"] is None else f"{row['phi_pole']:.3f}")
         if stop_reason != "completed" or state.step % tm.checkpoint_every == 0 or state.step == tm.steps:
             _save_checkpoint(work, state, scene)
         if stop_reason != "completed":

@@ -58,6 +58,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from energymin.output.names import SWEEP_FILE
+from energymin.output.progress import Progress
 
 try:
     import tomllib
@@ -582,28 +583,6 @@ def _stale_points(sweep, outdir):
     return count, example
 
 
-class _Progress:
-    def __init__(self, total, enabled):
-        self.total = total
-        self.enabled = enabled and sys.stderr.isatty() and total > 0
-        self.start = time.perf_counter()
-        self.done = self.failed = 0
-
-    def update(self, status):
-        self.done += 1
-        self.failed += status != "done"
-        if not self.enabled:
-            return
-        bar = "#" * int(30 * self.done / self.total)
-        sys.stderr.write(f"\r[{bar:<30}] {self.done}/{self.total} points ({self.failed} failed) "
-                         f"{time.perf_counter() - self.start:7.1f} s")
-        sys.stderr.flush()
-
-    def close(self):
-        if self.enabled:
-            sys.stderr.write("\n")
-
-
 def _local_executor(workers):
     return concurrent.futures.ProcessPoolExecutor(
         max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
@@ -682,7 +661,8 @@ def _run_sweep_locked(sweep, outdir, workers, scheduler, progress, say, overwrit
             workers = workers or os.cpu_count() or 1
             executor = _local_executor(min(workers, len(todo)))
             say(f"running on {min(workers, len(todo))} local worker process(es)")
-        bar = _Progress(len(todo), progress)
+        bar = Progress(len(todo), progress, unit="point", label=f"sweep {sweep.name}")
+        failed = 0
         try:
             futures = {}
             for i in todo:
@@ -699,7 +679,8 @@ def _run_sweep_locked(sweep, outdir, workers, scheduler, progress, say, overwrit
                     result = {"status": "failed", "reason": f"{type(exc).__name__}: {exc}"}
                 rows[i].update(result)
                 _write_table(outdir, sweep, rows)
-                bar.update(rows[i]["status"])
+                failed += rows[i]["status"] != "done"
+                bar.update(failed=failed)
         except BaseException:
             if client is None:
                 executor.shutdown(wait=False, cancel_futures=True)
