@@ -56,11 +56,13 @@ from energymin.physics import closed_forms
 from energymin.solvers import grid
 from energymin.output import io
 from energymin.output.names import CHECKPOINT_FILE
+from energymin.output.progress import Progress
 from energymin.output import mesh
 from energymin.physics import model
 from energymin.app.run import profile_columns, summarize
 from energymin.solvers.equilibrium import EXHAUSTED_EDGE, solve
 from energymin.physics.fields import CoatStep, MaterialField, ScaledCoat
+from energymin.physics.profile import self_contact
 from energymin.kinetics import lipids as ps_kinetics
 from energymin.kinetics import linkers as linker_kinetics
 from energymin.kinetics import noise as noise_model
@@ -108,26 +110,9 @@ def material_grid(scene, n):
 
 
 def self_touching(r, z, gap):
-    """True where two far-apart parts of the profile come within ``gap``.
-
-    "Far apart" is more than 2 pi gap of arclength: a smooth turn of radius
-    gap brings its ends no closer than 2 gap, so only a real contact of two
-    parts of the membrane (a closing neck) counts.  Distances from every
-    node to every segment, vectorised (O(n^2) memory).
-    """
-    p = numpy.stack([r, z], axis=1)
-    s = numpy.concatenate([[0.0], numpy.cumsum(numpy.hypot(numpy.diff(r), numpy.diff(z)))])
-    a, b = p[:-1], p[1:]
-    ab = b - a
-    L2 = numpy.maximum(numpy.sum(ab * ab, axis=1), 1e-300)
-    d = p[:, None, :] - a[None, :, :]
-    t = numpy.clip(numpy.sum(d * ab[None], axis=2) / L2[None], 0.0, 1.0)
-    closest = a[None] + t[..., None] * ab[None]
-    dist = numpy.linalg.norm(p[:, None, :] - closest, axis=2)
-    s_seg = s[:-1][None, :] + t * numpy.sqrt(L2)[None, :]
-    near = numpy.abs(s[:, None] - s_seg) <= 2.0 * numpy.pi * gap
-    dist = numpy.where(near, numpy.inf, dist)
-    return bool(numpy.min(dist) < gap)
+    """True where two far-apart parts of the profile come within ``gap``
+    (:func:`energymin.physics.profile.self_contact`: the pinch-off test)."""
+    return self_contact(r, z, gap)
 
 
 @dataclass
@@ -589,33 +574,6 @@ def _clean_work(work):
             p.unlink(missing_ok=True)
 
 
-class _Progress:
-    """A one-line progress display on stderr (only on a terminal)."""
-
-    def __init__(self, total, enabled):
-        self.total = total
-        self.enabled = enabled and sys.stderr.isatty()
-        self.start = time.perf_counter()
-
-    def update(self, state, row):
-        if not self.enabled:
-            return
-        k = state.step
-        frac = k / self.total
-        bar = "#" * int(30 * frac)
-        phi = "" if row["phi_pole"] is None else f" phi_pole {row['phi_pole']:.3f}"
-        elapsed = time.perf_counter() - self.start
-        sys.stderr.write(
-            f"\r[{bar:<30}] step {k}/{self.total} t {state.t:8.1f} s z_max {row['z_max']:8.2f} nm{phi}"
-            f" {elapsed:6.1f} s"
-        )
-        sys.stderr.flush()
-
-    def close(self):
-        if self.enabled:
-            sys.stderr.write("\n")
-
-
 def _initial_state(scene):
     n = scene.mesh.nodes - 1
     a_mat = material_grid(scene, n)
@@ -682,7 +640,7 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
     rng.bit_generator.state = state.rng_state
     stop_reason = "completed"
     ok = True
-    bar = _Progress(tm.steps, progress)
+    bar = Progress(tm.steps, progress, unit="step", label=scene.name, initial=state.step)
     while state.step < tm.steps:
         if state.step > 0 and state.step % tm.regrid_every == 0 and scene.mesh.distribution == "adaptive":
             x, dt_grid = _regrid(scene, eq)
@@ -728,7 +686,8 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
                 state.shapes.append(_shape(state.t, eq))
         if on_step is not None:
             on_step(state, row)
-        bar.update(state, row)
+        bar.update(t=f"{state.t:g} s", z_max=f"{row['z_max']:.1f} nm",
+                   phi_pole=None if row["phi_pole"] is None else f"{row['phi_pole']:.3f}")
         if stop_reason != "completed" or state.step % tm.checkpoint_every == 0 or state.step == tm.steps:
             _save_checkpoint(work, state, scene)
         if stop_reason != "completed":
