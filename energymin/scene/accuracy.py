@@ -18,7 +18,7 @@ error, so no node count guarantees it; set ``mesh.nodes`` and
 ``solver.gtol`` yourself (the bench tables show what they give).
 """
 
-from energymin.scene import with_changes
+from energymin.scene.changes import with_changes
 
 __all__ = ["PRESETS", "settings_for", "apply"]
 
