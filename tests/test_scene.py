@@ -11,12 +11,14 @@ import pytest
 from energymin.scene import (
     TABLES,
     Curvature,
+    KeySpec,
     Linkers,
     Membrane,
     Mesh,
     Scene,
     SceneError,
     Solver,
+    TableSpec,
     describe,
     load_scene,
     scene_from_dict,
@@ -25,6 +27,7 @@ from energymin.scene import (
     with_changes,
 )
 from energymin.physics.units import KBT
+from energymin.scene.spec import REQUIRED
 
 MEMBRANE = "[membrane]\nkappa = 370.26\n"
 TIME = "[time]\nduration = 960.0\nstep = 1.0\n"
@@ -595,3 +598,154 @@ def _toml(text):
     except ModuleNotFoundError:  # Python < 3.11
         import tomli as tomllib
     return tomllib.loads(text)
+
+
+# --------------------------------------------------------------------------
+# docs/scenes.md against the schema: defaults, units and ranges cannot drift
+
+_NUM = r"10\^\d+|10\*\*\d+|[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
+
+
+def _number(text):
+    text = text.replace("10^", "10**")
+    return 10.0 ** int(text[4:]) if text.startswith("10**") else float(text)
+
+
+def _doc_tables():
+    """{table: {key: (unit, default, allowed)}} from the key tables of docs/scenes.md."""
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "scenes.md").read_text()
+    found, table = {}, None
+    for line in doc.splitlines():
+        head = re.match(r"^#{1,3} (\[(\w+)\])?", line)
+        if head:
+            table = head.group(2)
+            continue
+        cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        if table and len(cells) >= 4 and re.fullmatch(r"`\w+`", cells[0]):
+            found.setdefault(table, {})[cells[0].strip("`")] = tuple(cells[1:4])
+    return found
+
+
+def _doc_literal(cell):
+    """The default cell as a value, or None when it is words (required, derived, absent)."""
+    text = cell.strip("`").strip()
+    if len(text) > 1 and text[0] == text[-1] == '"':
+        return text[1:-1]
+    try:
+        return _number(text)
+    except ValueError:
+        return None
+
+
+def _range_checks(cell, integer):
+    """(value, accepted) pairs the doc's "allowed" cell implies, and the numbers it names."""
+    def beyond(x, direction):
+        return x + direction if integer else math.nextafter(x, direction * math.inf)
+
+    checks, numbers = [], []
+    for left, a, b, right in re.findall(rf"in ([\[(])\s*({_NUM}),\s*({_NUM})\s*([\])])", cell):
+        a, b = _number(a), _number(b)
+        numbers += [a, b]
+        checks += [(a, left == "["), (beyond(a, -1), False), (beyond(a, +1), True),
+                   (b, right == "]"), (beyond(b, +1), False), (beyond(b, -1), True)]
+    for a in re.findall(rf"\|\w+\|\s*<=\s*({_NUM})", cell):
+        a = _number(a)
+        numbers.append(a)
+        checks += [(a, True), (-a, True), (beyond(a, +1), False), (beyond(-a, -1), False)]
+    for op, a in re.findall(rf"(>=|>|!=)\s*({_NUM})", cell):
+        a = _number(a)
+        numbers.append(a)
+        checks += {">=": [(a, True), (beyond(a, -1), False)],
+                   ">": [(a, False), (beyond(a, +1), True)],
+                   "!=": [(a, False)]}[op]
+    for a in re.findall(rf"({_NUM}) \(off\)", cell):
+        numbers.append(_number(a))
+        checks.append((_number(a), True))
+    if integer:
+        checks = [(int(v), ok) for v, ok in checks]
+    return checks, numbers
+
+
+def test_docs_key_tables_match_the_schema():
+    """Every key table of docs/scenes.md lists exactly the schema's keys, with
+    its unit, its default (TableSpec.default: the dataclass field's, or words
+    for a required, derived or absent one) and a range the parser really
+    enforces: each bound the page states is probed at and just beyond its
+    ends, and every number of the schema's bound is one the page states."""
+    doc = _doc_tables()
+    assert set(doc) == set(TABLES), sorted(set(doc) ^ set(TABLES))
+    for tname, tspec in TABLES.items():
+        assert set(doc[tname]) == {k.name for k in tspec.keys}, tname
+        for spec in tspec.keys:
+            where = f"docs/scenes.md [{tname}] {spec.name}"
+            unit, default_cell, allowed = doc[tname][spec.name]
+            assert {"-": "", "k_BT": "kBT"}.get(unit, unit) == spec.unit, where
+
+            default, literal = tspec.default(spec.name), _doc_literal(default_cell)
+            if default is REQUIRED:
+                assert default_cell.startswith("(") and literal is None, where
+            elif default is None or callable(default):
+                assert literal is None, f"{where}: the page gives {default_cell}, the schema no fixed value"
+            else:
+                assert literal == default, f"{where}: the page gives {default_cell}, the schema {default!r}"
+
+            if spec.kind == "str":
+                choices = set(re.findall(r'"([^"]+)"', spec.bound.text))
+                assert set(re.findall(r'"([^"]+)"', allowed)) == choices, where
+                continue
+            checks, numbers = _range_checks(allowed, spec.kind == "int")
+            assert checks, f"{where}: no range read from {allowed!r}"
+            for value, accepted in checks:
+                assert spec.bound.check(value) == accepted, f"{where}: {value!r} {'refused' if accepted else 'accepted'}"
+            for x in re.findall(_NUM, spec.bound.text.replace("e+", "e")):
+                assert _number(x) in numbers, f"{where}: the schema's bound {spec.bound.text!r} names {x}"
+
+
+def test_docs_check_can_fail():
+    """The range reader above catches a page that widens a bound."""
+    spec = TABLES["mesh"].key("nodes")
+    checks, _ = _range_checks("integer in [20, 6000]", integer=True)
+    assert any(spec.bound.check(v) != ok for v, ok in checks)
+    assert _doc_literal("`area`/20") is None and _doc_literal("4.0e7") == 4.0e7
+
+
+def test_table_spec_refuses_keys_that_miss_a_field():
+    """A key table and its dataclass must agree field for field (checked at import),
+    so a default cannot hide in a field that no key fills."""
+    keys = TABLES["mesh"].keys
+    with pytest.raises(TypeError, match="distribution"):
+        TableSpec("mesh", Mesh, keys[:1])
+    with pytest.raises(TypeError, match="knots"):
+        TableSpec("mesh", Mesh, keys + (KeySpec("knots", "int"),))
+
+
+EXAMPLE_SCENES = sorted(
+    p for p in (Path(__file__).resolve().parents[1] / "examples").rglob("*.toml")
+    if "sweeps" not in p.parts  # sweep files, not scenes (tests/test_example_sweeps.py)
+)
+
+
+@pytest.mark.parametrize("path", EXAMPLE_SCENES, ids=lambda p: p.stem)
+def test_describe_every_example_scene(path):
+    """describe() on each example scene lists exactly its modelled terms and
+    prints the closed-form scales of its membrane: R0 = sqrt(kappa/(4 lambda0)),
+    f0 = 2 pi sqrt(kappa lambda0), xi = sqrt(kappa/(2 lambda0)), to 4 digits."""
+    s = load_scene(path)
+    text = describe(s)
+    kappa, lam = s.membrane.kappa, s.membrane.tension
+    scales = {
+        "patch flat radius": math.sqrt(s.membrane.area / math.pi),
+        "tether radius": math.sqrt(kappa / (4 * lam)),
+        "tether force": 2 * math.pi * math.sqrt(kappa * lam),
+        "bending-tension length": math.sqrt(kappa / (2 * lam)),
+    }
+    for label, value in scales.items():
+        printed = re.search(rf"^  {label} .*?  ({_NUM}) (nm|pN)$", text, re.M)
+        assert printed, label
+        assert float(printed.group(1)) == pytest.approx(value, rel=5e-4), label
+    labels = {"force": "point force", "pole": "pole-height control", "pressure": "pressure",
+              "curvature": "spontaneous curvature", "linkers": "linkers", "lipids": "PS kinetics",
+              "noise": "noise on phi"}
+    for tname, label in labels.items():
+        assert (re.search(rf"^  {label} ", text, re.M) is not None) == (getattr(s, tname) is not None), tname
+    assert text.startswith(f'scene "{s.name}" ({path})')
