@@ -58,6 +58,7 @@ from .kinetics import lipids as ps_kinetics
 from .kinetics import linkers as linker_kinetics
 from .kinetics import noise as noise_model
 from .scene import scene_to_dict
+from .terms import pressure as pressure_term
 
 __all__ = [
     "State", "Run", "simulate", "material_grid", "self_touching", "runaway_cause", "CHECKPOINT",
@@ -231,11 +232,17 @@ def _warm_start_gradient(scene, state, eq, phi, ps):
     the fields over the step (at a pole-height multiplier held fixed).
     """
     # The problem eq was solved as (fixed area, or clamped at its edge radius
-    # under membrane.edge = "paper"), with the step's new fields.
+    # under membrane.edge = "paper"), with the step's new fields.  Pressure on
+    # a region (pressure.area) is minimised with its ring frozen at the start
+    # shape (equilibrium._solve_mechanics): the unfrozen term's gradient is
+    # not the minimiser's (2.8e-4 against 4e-7 at a 60-node equilibrium).
+    ring = None
+    if model.pressure_region(scene) is not None:
+        ring = pressure_term.frozen_ring(eq.problem.profile(eq.x))
     prob = replace(
         eq.problem,
         terms=model.build_terms(scene, _phi_field(state.a_material, phi), state.multiplier, 0.0,
-                                _coat(scene, state.a_material, ps)),
+                                _coat(scene, state.a_material, ps), ring),
     )
     _, grad = value_and_grad(prob.energy)(eq.x)
     return prob.scaled_gradient(eq.x, grad)

@@ -13,6 +13,8 @@ import pytest
 
 from energymin import io
 from energymin.scene import scene_from_dict, with_changes
+from energymin import simulate as simulate_module
+from energymin.equilibrium import solve
 from energymin.simulate import CHECKPOINT, run_kinetics, self_touching, simulate
 
 BASE = {
@@ -181,6 +183,29 @@ def test_heun_coupling_second_order(tmp_path):
     split = _final_state_by_steps(tmp_path / "split", {}, [16, 64])
     split_err16 = numpy.abs(split[16] - split[64])
     assert numpy.all(numpy.abs(heun[64] - split[64]) < 0.5 * split_err16), (heun[64], split[64], split_err16)
+
+
+@pytest.mark.parametrize("edge", ["paper", "frame"])
+def test_warm_start_gradient_of_a_pressure_region_is_the_minimisers(edge):
+    """The step's tolerance is relative to the gradient its minimisation starts
+    from.  With ``[pressure] area`` that minimisation holds the region's ring
+    frozen at the start shape; at an equilibrium, under unchanged fields, the
+    warm start's gradient is then the equilibrium's own (below solver.gtol:
+    the step may stand).  Measured before the ring was frozen here: 2.8e-4
+    against 4.0e-7 (paper) and 4.7e-7 (frame), 60 nodes."""
+    scene = scene_from_dict({
+        "membrane": {"kappa_kBT": 90.0, "tension": 0.001, "area": 4.0e6, "edge": edge},
+        "mesh": {"nodes": 60},
+        "curvature": {"value": 0.010, "area": 50265.0},
+        "pressure": {"value": 1.0e-5, "area": 50265.0},
+    })
+    eq = solve(scene)
+    assert eq.converged, eq.message
+    state = simulate_module.State(step=0, t=0.0, x=eq.x, dt_grid=eq.problem.dt, multiplier=0.0,
+                                  a_material=eq.profile.a_node, phi=None, ps=None, rng_state=None)
+    g0 = simulate_module._warm_start_gradient(scene, state, eq, None, None)
+    assert g0 <= scene.solver.gtol
+    assert g0 == pytest.approx(eq.scaled_gradient, rel=1e-6)
 
 
 def test_self_touching():
