@@ -187,6 +187,18 @@ class EdgeRadius:
         return gap
 
     @property
+    def last(self):
+        """(radius nm, gap nm^2) of the last solved iterate passed to :meth:`update`, or None.
+
+        After an update :attr:`radius` is the *next* radius to try, not yet
+        solved; a report on a failed root find names this one.
+        """
+        if self._last is None:
+            return None
+        u, gap = self._last
+        return float(numpy.sqrt(u / numpy.pi)), float(gap)
+
+    @property
     def exhausted(self):
         """True when the radius sits on its floor and the patch still holds too much area."""
         return (self._last is not None and self._last[1] > 0.0

@@ -231,6 +231,8 @@ class _Tally:
     #: between the linker iterations and the stages; None for "frame".
     edge: object = None
     edge_iterations: int = 0
+    #: (radius nm, area gap nm^2, tolerance nm^2) of the last clamped solve
+    #: when the root find ended unplaced; None otherwise.
     edge_failed: object = None
 
     def budget(self, maxiter):
@@ -336,7 +338,8 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
         if tally.spent(s.maxiter):
             break
     if not placed:
-        tally.edge_failed = (gap_area, tol)
+        # the radius solved last (edge.radius has moved on to the next try)
+        tally.edge_failed = (prob.edge_radius, gap_area, tol)
     # Re-solve is not needed: the multiplier after the update is the
     # derivative of the physical energy with respect to the pole height.
     return prob, m, multiplier, held and placed
@@ -556,10 +559,15 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
     if edge < EXHAUSTED_EDGE or exhausted:
         converged = False
         if exhausted:
-            note = (f"stopped: the seed's edge condition lambda(S) = lambda0 asks for an edge radius below"
-                    f" {tally.edge.radius:.4g} nm ({numpy.sqrt(tally.edge.floor):.2f} of the flat patch radius) and"
-                    " the patch still holds more than membrane.area there: no equilibrium on this patch; enlarge"
-                    " membrane.area, or use membrane.edge = \"frame\"")
+            # Name the radius last solved (the root find's current radius is
+            # the floor it would try next, never solved).
+            solved, excess = tally.edge.last
+            flat = numpy.sqrt(scene.membrane.area / numpy.pi)
+            note = (f"stopped: the seed's edge condition lambda(S) = lambda0 finds no edge radius on this patch:"
+                    f" clamped at {solved:.6g} nm ({solved / flat:.2f} of the flat patch radius) the patch holds"
+                    f" {excess:+.3g} nm^2 more than membrane.area, and the root find goes no lower than"
+                    f" {numpy.sqrt(tally.edge.floor) * flat:.4g} nm ({numpy.sqrt(tally.edge.floor):.2f}): no"
+                    " equilibrium on this patch; enlarge membrane.area, or use membrane.edge = \"frame\"")
         else:
             note = (f"stopped: the edge is drawn in to {edge:.2f} of the flat patch radius (limit {EXHAUSTED_EDGE}):"
                     " the patch no longer stands for a reservoir; enlarge membrane.area")
@@ -579,9 +587,9 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
         notes.append(f"the fixed point of the pressure on a region (pressure.area) not reached in {MAX_OUTER} "
                      "iterations of its frozen ring force")
     if tally.edge is not None and tally.edge_failed is not None:
-        gap, tol = tally.edge_failed
+        radius, gap, tol = tally.edge_failed
         notes.append(
-            f"edge condition lambda(S) = lambda0 not met: the patch clamped at edge radius {tally.edge.radius:.6g} nm"
+            f"edge condition lambda(S) = lambda0 not met: the patch clamped at edge radius {radius:.6g} nm"
             f" holds {gap:+.3g} nm^2 more than membrane.area (tolerance {tol:.2g} nm^2) after"
             f" {tally.edge_iterations} edge iterations"
         )

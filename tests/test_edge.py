@@ -4,6 +4,7 @@ against the frame condition where the edge is flat, and in the kinetics.
 """
 
 import json
+import re
 
 import numpy
 import pytest
@@ -163,3 +164,30 @@ def test_tether_paper_force_is_f0_on_a_large_patch():
     frame = solve(_scene(d, 100, "frame", gtol=1e-6))
     assert paper.converged and frame.converged
     assert abs(paper.pole_force / f0 - 1) < abs(frame.pole_force / f0 - 1)
+
+
+@pytest.mark.parametrize("case", ["budget", "exhausted"])
+def test_an_edge_failure_note_names_the_radius_it_solved(case):
+    """A failed root find reports the clamped solve it ended on: the radius in
+    the note is the returned profile's edge radius and the excess area is that
+    profile's.  (The root find's current radius is the next one it would try;
+    the notes named it: 1735.21 nm for a profile clamped at 1735.24 nm, and
+    "below 252.3 nm" for a patch last solved at 282.1 nm.)"""
+    if case == "budget":  # the iteration budget ends the loop before the area is met
+        d = {"membrane": {"kappa": KAPPA, "tension": 0.01, "area": 1.0e7}, "pole": {"height": 1000.0},
+             "mesh": {"nodes": 40}, "solver": {"maxiter": 60}}
+        pattern = r"clamped at edge radius ([0-9.e+]+) nm holds ([-+][0-9.e+]+) nm\^2 more"
+    else:  # a force past the tether barrier draws the edge in to the root find's floor
+        f0 = analytic.tether_force(KAPPA, 0.01)
+        d = {"membrane": {"kappa": KAPPA, "tension": 0.01, "area": 1.0e6}, "force": {"value": 1.5 * f0},
+             "mesh": {"nodes": 40}}
+        pattern = r"finds no edge radius on this patch: clamped at ([0-9.e+]+) nm \([0-9.]+ of the flat patch radius\)" \
+                  r" the patch holds ([-+][0-9.e+]+) nm\^2 more"
+    scene = scene_from_dict(d)
+    eq = solve(scene)
+    assert not eq.converged
+    found = re.search(pattern, eq.message)
+    assert found, eq.message
+    radius, excess = float(found.group(1)), float(found.group(2))
+    assert radius == pytest.approx(eq.profile.r[-1], rel=1e-5), eq.message
+    assert excess == pytest.approx(eq.profile.area - scene.membrane.area, rel=1e-2), eq.message
