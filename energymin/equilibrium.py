@@ -101,7 +101,12 @@ class Equilibrium:
     linker_iterations : int or None
         Fixed-point iterations of the linker steady state (last stage).
     pole_iterations : int or None
-        Multiplier updates of pole-height control (last stage).
+        Minimisations, each followed by a multiplier update, that
+        pole-height control needed in the last stage (linker and ring
+        iterations included): in each pole loop, those up to the one after
+        which the pole sat at its height for good.  Under the seed's edge
+        condition the same loop may minimise on to place the edge radius
+        with the pole in place; those count in ``edge_iterations`` only.
     edge_iterations : int or None
         Minimisations of the edge-radius root find of the seed's edge
         condition (``membrane.edge = "paper"``) in the last stage, all
@@ -306,6 +311,7 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
     placed = edge is None
     inner = gtol
     tally.edge_failed = None
+    unheld = -1  # the last minimisation after which the pole was off its height
     for k in range(MAX_OUTER):
         prob = _make_problem(scene, dt, phi, multiplier, mu, coat, ring, None if edge is None else edge.radius)
         m = minimize(prob, x, inner, tally.budget(s.maxiter), s.history, precondition=s.precondition,
@@ -318,8 +324,9 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
         if pole:
             gap = float(p.pole_height - h)
             multiplier = multiplier - mu * gap
-            tally.pole_iterations = k + 1
             held = abs(gap) <= max(POLE_TOL, gtol) * abs(h)
+            if not held:
+                unheld = k
             if m.iterations == 0 and not held:
                 # The multiplier moved too little to register at this tolerance:
                 # solve more tightly, or the loop would stand still.
@@ -337,6 +344,11 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
             break
         if tally.spent(s.maxiter):
             break
+    if pole:
+        # The pole height's own count: the minimisations up to the one after
+        # which it was held for good; the edge root find may go on minimising
+        # with the pole in place (those count in edge_iterations only).
+        tally.pole_iterations += min(k + 1, unheld + 2)
     if not placed:
         # the radius solved last (edge.radius has moved on to the next try)
         tally.edge_failed = (prob.edge_radius, gap_area, tol)
@@ -496,6 +508,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
             x, dt = x_new, dt_new
         before = tally.iterations
         tally.edge_iterations = 0
+        tally.pole_iterations = 0
         final = i == len(counts) - 1
         prob, m, multiplier, phi_field, ok = solve_on_grid(
             scene, dt, x, phi, multiplier, tally, PHI_TOL if final else COARSE_PHI_TOL, phi_field, coat
@@ -579,8 +592,12 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
         notes.append(note)
     if tally.spent(scene.solver.maxiter):
         notes.append(f"the iteration budget solver.maxiter = {scene.solver.maxiter} is spent")
-    if scene.pole is not None and tally.pole_iterations >= MAX_OUTER:
-        notes.append("pole height not reached")
+    if scene.pole is not None:
+        h = scene.pole.height
+        tol = max(POLE_TOL, scene.solver.gtol) * abs(h)
+        if abs(p.pole_height - h) > tol:
+            notes.append(f"pole height not reached: {p.pole_height:.8g} nm against pole.height = {h:g} nm"
+                         f" (tolerance {tol:.2g} nm)")
     if scene.linkers is not None and tally.linker_iterations >= MAX_OUTER:
         notes.append("linker steady state not reached")
     if tally.ring_iterations >= MAX_OUTER:

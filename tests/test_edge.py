@@ -191,3 +191,48 @@ def test_an_edge_failure_note_names_the_radius_it_solved(case):
     radius, excess = float(found.group(1)), float(found.group(2))
     assert radius == pytest.approx(eq.profile.r[-1], rel=1e-5), eq.message
     assert excess == pytest.approx(eq.profile.area - scene.membrane.area, rel=1e-2), eq.message
+
+
+@pytest.mark.parametrize("edge", ["paper", "frame"])
+def test_pole_iterations_count_what_the_pole_height_needed(edge, monkeypatch):
+    """``pole_iterations`` counts the minimisations of the last stage up to the
+    one after which the pole sat at its height for good (the pole height is
+    recorded after every minimisation here).  Under "paper" the same loop goes
+    on minimising to place the edge radius: measured 3 of 4 on this tether
+    (the count was the joint loop's, 4); under "frame" the loop is the pole's."""
+    from energymin import equilibrium
+
+    heights, stage_starts = [], []
+    real = equilibrium.minimize
+
+    def recording(prob, x, *args, **kwargs):
+        m = real(prob, x, *args, **kwargs)
+        heights.append(float(prob.profile(m.x).pole_height))
+        return m
+
+    monkeypatch.setattr(equilibrium, "minimize", recording)
+    scene = _scene(TETHER_SMALL, 40, edge, gtol=1e-6)
+    eq = solve(scene, progress=lambda message: stage_starts.append(len(heights)))
+    assert eq.converged, eq.message
+    h = scene.pole.height
+    last = numpy.array(heights[stage_starts[-2]:])
+    off = numpy.flatnonzero(numpy.abs(last - h) > 1e-6 * h)
+    needed = off[-1] + 2 if off.size else 1
+    assert eq.pole_iterations == needed, (eq.pole_iterations, last - h)
+    if edge == "paper":
+        assert eq.edge_iterations == last.size > eq.pole_iterations
+    else:
+        assert eq.pole_iterations == last.size
+
+
+def test_a_pole_off_its_height_is_reported():
+    """The note comes from the returned profile: a budget spent before the pole
+    reaches its height says how far off it is (before, the note came only
+    when the loop's count reached MAX_OUTER = 200)."""
+    scene = with_changes(_scene(TETHER_SMALL, 40, "paper", gtol=1e-6), {"solver.maxiter": 30})
+    eq = solve(scene)
+    assert not eq.converged
+    assert abs(eq.pole_height - 1000.0) > 1e-3
+    found = re.search(r"pole height not reached: ([0-9.]+) nm against pole.height = 1000 nm", eq.message)
+    assert found, eq.message
+    assert float(found.group(1)) == pytest.approx(eq.pole_height, rel=1e-7)
