@@ -181,10 +181,15 @@ def _pchip_slopes(x, y):
     if y.size > 2:
         w1 = 2 * h[1:] + h[:-1]
         w2 = h[1:] + 2 * h[:-1]
-        same = delta[:-1] * delta[1:] > 0
-        with numpy.errstate(divide="ignore", invalid="ignore"):
-            harmonic = (w1 + w2) / (w1 / delta[:-1] + w2 / delta[1:])
-        m[1:-1] = numpy.where(same, harmonic, 0.0)
+        d0, d1 = delta[:-1], delta[1:]
+        # Where the two differences have one sign, the weighted harmonic mean
+        # (w1 + w2) / (w1 / d0 + w2 / d1), multiplied out: w / d overflows
+        # where a difference underflows (a stiff linker's phi ~ 1e-300 next
+        # to 0).  The denominator vanishes only where both terms underflow,
+        # where the mean (below 3 min |d|) is 0 to rounding.
+        den = w1 * d1 + w2 * d0
+        ok = (d0 * d1 > 0) & (den != 0)
+        m[1:-1] = numpy.where(ok, (w1 + w2) * d0 * d1 / numpy.where(ok, den, 1.0), 0.0)
     # One-sided ends, limited so as not to overshoot.
     for end, d, d_next in ((0, delta[0], delta[1] if delta.size > 1 else delta[0]),
                            (-1, delta[-1], delta[-2] if delta.size > 1 else delta[-1])):
