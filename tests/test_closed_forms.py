@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from autograd import grad
 
-from energymin import analytic
+from energymin import analytic, bvp
 from energymin.equilibrium import solve
 from energymin.scene import scene_from_dict, with_changes
 from energymin.simulate import simulate
@@ -58,9 +58,13 @@ def test_tether_radius_and_force(tension, height):
     The tube is measured on z in [0.4h, 0.6h]: below that sits the foot,
     whose height grows like 2 R0 ln(R_patch / R0) (the far field
     z ~ -f0/(2 pi lambda) ln r), followed by a damped oscillation of the
-    radius (decay length ~ R0, amplitude ~7%) that reaches z ~ 0.3h; the cap
-    has its own bulge (~8%) over the top few R0.  h = 4500 nm at 0.005 pN/nm
-    keeps h / R0 about the same as 3000 nm at 0.01 pN/nm.
+    radius, the end mode (decay length sqrt(2) R0, docs/model.md; 7% deep at
+    0.29 h and still 3e-3 at 0.43 h, inside the window: its mean is
+    R0 (1 + 1.1e-3) in the continuum); the cap has its own bulge (~9%) over
+    the top few R0.  Hence the 5e-3 bounds; the radius is tested to 1e-6 on
+    a longer tube (test_long_tether_tube_is_R0_with_its_end_modes).
+    h = 4500 nm at 0.005 pN/nm keeps h / R0 about the same as 3000 nm at
+    0.01 pN/nm.
     """
     eq = tether(height, tension)
     assert eq.converged, eq.message
@@ -287,24 +291,68 @@ def test_tether_force_extension_barrier():
     assert abs(f[-1] - 1.0) < 0.01
 
 
+def tube_window(z, height):
+    """Nodes of a tether's tube window 0.4 h < z < 0.6 h ((k,) bool)."""
+    return (z > 0.4 * height) & (z < 0.6 * height)
+
+
+def tube_extrema(s, r, z):
+    """Interior local extrema of r along a profile (a tether's tube), pole first.
+
+    Each at the vertex of the parabola r(s) through the extreme node and its
+    two neighbours; z there by linear interpolation.
+
+    Parameters
+    ----------
+    s, r, z : (m,) float
+        Arclength, radius, height, nm.
+
+    Returns
+    -------
+    z_ext, delta : (k,) float
+        Heights, nm, and r_ext / R0 - 1 of the extrema.
+    """
+    keep = np.concatenate([[True], np.diff(s) > 0.0])
+    s, r, z = (np.asarray(v, float)[keep] for v in (s, r, z))
+    dr = np.diff(r)
+    i = np.flatnonzero(dr[:-1] * dr[1:] < 0.0) + 1
+    z_ext, r_ext = [], []
+    for k in i:
+        c = np.polyfit(s[k - 1:k + 2] - s[k], r[k - 1:k + 2], 2)
+        sv = -c[1] / (2.0 * c[0])
+        r_ext.append(np.polyval(c, sv))
+        z_ext.append(np.interp(sv, s[k - 1:k + 2] - s[k], z[k - 1:k + 2]))
+    return np.array(z_ext), np.array(r_ext) / analytic.tether_radius(KAPPA, LAM) - 1.0
+
+
 @pytest.mark.slow
 def test_tether_converges_with_nodes():
     """Refinement study, 200 -> 1600 nodes at h = 3000 nm: the energy converges
-    at second order (successive differences fall ~4x per doubling) and the
-    radius and force converge to within 0.1% / 0.2% of R0 / f0.  The force's
-    limit is ~0.1% above f0 on this finite patch (it was 0.4% on a 4x smaller
-    one): a finite-patch effect, not a discretisation error.
+    at second order (successive differences fall ~4x per doubling), and the
+    holding force converges to f0 = 2 pi sqrt(kappa lambda0) at second order
+    (measured f/f0 - 1: -1.56e-3, -3.87e-4, -9.97e-5, -4.60e-5; the last step
+    meets the floor of the pole tolerance 1e-6 h and gtol 1e-7).  Under the
+    seed's edge condition lambda(S) = lambda0 the tube's tension is lambda0,
+    so f0 is the force's limit: the BVP on the same scene gives f0 to 2e-8.
+    (Under ``edge = "frame"`` the edge tension is 1.0016 lambda0, the force
+    0.08% above f0: what this docstring used to call a finite-patch effect.)
+
+    The tube radius is not tested against R0 here: on a 3 um tube the window
+    0.4 h < z < 0.6 h lies within five decay lengths sqrt(2) R0 of the foot,
+    whose end mode (test_long_tether_tube_is_R0_with_its_end_modes) has an
+    extremum r = R0 (1 + 3.06e-3) at z = 1295 nm inside it: the window's
+    mean is R0 (1 + 1.10e-3) in the continuum.  That the minimiser converges
+    to that continuum value is checked here against the BVP.
 
     The nodes stay on the tether start's graded distribution
     (``mesh.distribution = "uniform"``: no re-gridding), a fixed family of
     grids.  Adaptive grids are rebuilt from each solution, so their sequence
     is not a refinement family and the energy differences carry the grid's
     own noise: measured at gtol 1e-7, orders 1.95 and 1.25 adaptive, 1.98 and
-    1.92 on the fixed grids."""
-    r0 = analytic.tether_radius(KAPPA, LAM)
+    1.92 on the fixed grids.  Numbers: ``python benchmarks/tether_tube.py``."""
     f0 = analytic.tether_force(KAPPA, LAM)
     h = 3000.0
-    energy, force, radius = [], [], []
+    energy, force = [], []
     for n in (200, 400, 800, 1600):
         # Solved to 1e-7: at the default 1e-6 the 1600-node energy moves by
         # 0.02 pN nm with the tolerance, a fifth of the difference measured.
@@ -312,14 +360,67 @@ def test_tether_converges_with_nodes():
                          mesh={"nodes": n, "distribution": "uniform"}))
         assert pole_held(eq, h, 1e-6)
         assert eq.scaled_gradient <= eq.scene.solver.gtol
-        p = eq.profile
-        tube = (p.z > 0.4 * h) & (p.z < 0.6 * h)
         energy.append(eq.energy["total"])
         force.append(eq.pole_force)
-        radius.append(float(np.mean(p.r[tube])))
     d = np.abs(np.diff(energy))
     orders = np.log2(d[:-1] / d[1:])
     assert np.all(orders >= 1.7), f"orders of the energy {orders}, differences {d}"
-    assert abs(force[-1] - force[-2]) < abs(force[1] - force[0])
-    assert abs(force[-1] / f0 - 1.0) < 2e-3, force
-    assert abs(radius[-1] / r0 - 1.0) < 1e-3, radius
+    error = np.array(force) / f0 - 1.0
+    force_orders = np.log2(error[:2] / error[1:3])
+    assert np.all(force_orders >= 1.7), f"orders of the force error {force_orders}, errors {error}"
+    assert abs(error[-1]) < 1e-4, error
+    # The same scene by the BVP (an independent method): the window's mean
+    # radius is the continuum's, 1.1e-3 above R0 (the foot's end mode).
+    res = bvp.solve_scene(eq.scene, tol=1e-7, eq=eq)
+    assert res.converged, res.message
+    assert abs(res.pole_force / f0 - 1.0) < 1e-6
+    _, r_bvp, z_bvp, _ = res.dense(200001)
+    mean_bvp = float(np.mean(r_bvp[tube_window(z_bvp, h)]))
+    mean_em = float(np.mean(eq.profile.r[tube_window(eq.profile.z, h)]))
+    assert abs(mean_em / mean_bvp - 1.0) < 1e-5, (mean_em, mean_bvp)
+
+
+@pytest.mark.slow
+def test_long_tether_tube_is_R0_with_its_end_modes():
+    """A 6 um tether: its middle is the closed-form tube, and it approaches it
+    as the closed-form end mode.
+
+    Linearised about the cylinder r = R0 (energy per length pi kappa/(2r)
+    + 2 pi lambda0 r, docs/model.md), a radius perturbation obeys
+    d^4 delta/dz^4 + delta / R0^4 = 0: delta ~ exp(-x) cos(x + phase) with
+    x = distance / (sqrt(2) R0).  So successive extrema of r from either end
+    are pi sqrt(2) R0 = 427 nm apart and shrink by exp(-pi) = 0.0432.  At
+    h = 6000 nm the window 0.4 h < z < 0.6 h is more than 11 decay lengths
+    from both ends: its radius is R0 (the BVP: mean 3e-8, max 6e-7 from R0).
+
+    Measured (``python benchmarks/tether_tube.py``), window mean r/R0 - 1:
+    2.6e-8 at 200 nodes, 6.3e-8 at 1600 (max |r/R0 - 1| 3.1e-7, 3.7e-6);
+    force -2.5e-3, -4.6e-5 from f0; at 1600 nodes the extrema with
+    1e-4 < |delta| < 1e-2 come in two pairs, spacing 1.0055 pi sqrt(2) R0
+    and amplitude ratios 1.009 and 1.003 exp(-pi)."""
+    r0 = analytic.tether_radius(KAPPA, LAM)
+    f0 = analytic.tether_force(KAPPA, LAM)
+    h = 6000.0
+    for n in (200, 1600):
+        eq = solve(scene(nodes=n, pole={"height": h}, solver={"gtol": 1e-7},
+                         mesh={"nodes": n, "distribution": "uniform"}))
+        assert eq.converged, eq.message
+        assert pole_held(eq, h, 1e-6)
+        p = eq.profile
+        window = tube_window(p.z, h)
+        assert window.sum() >= 20
+        delta = p.r[window] / r0 - 1.0
+        assert abs(np.mean(delta)) < 1e-6, (n, np.mean(delta))
+        assert np.max(np.abs(delta)) < 1e-5, (n, np.max(np.abs(delta)))
+    assert abs(eq.pole_force / f0 - 1.0) < 1e-4
+    z_ext, delta = tube_extrema(p.s, p.r, p.z)
+    # linear (|delta| < 1e-2) and above the discretisation's 4e-6
+    linear = (np.abs(delta) < 1e-2) & (np.abs(delta) > 1e-4)
+    pairs = np.flatnonzero(linear[:-1] & linear[1:])
+    assert pairs.size >= 2, (z_ext, delta)
+    spacing = np.abs(z_ext[pairs + 1] - z_ext[pairs]) / (np.pi * np.sqrt(2.0) * r0)
+    ratio = np.abs(delta[pairs + 1] / delta[pairs])
+    ratio = np.where(ratio > 1.0, 1.0 / ratio, ratio) / np.exp(-np.pi)  # decaying away from either end
+    assert np.all(delta[pairs] * delta[pairs + 1] < 0.0), delta  # the mode alternates
+    assert np.all(np.abs(spacing - 1.0) < 0.02), spacing
+    assert np.all(np.abs(ratio - 1.0) < 0.05), ratio
