@@ -4,6 +4,7 @@ against the frame condition where the edge is flat, and in the kinetics.
 """
 
 import json
+import re
 
 import numpy
 import pytest
@@ -163,3 +164,75 @@ def test_tether_paper_force_is_f0_on_a_large_patch():
     frame = solve(_scene(d, 100, "frame", gtol=1e-6))
     assert paper.converged and frame.converged
     assert abs(paper.pole_force / f0 - 1) < abs(frame.pole_force / f0 - 1)
+
+
+@pytest.mark.parametrize("case", ["budget", "exhausted"])
+def test_an_edge_failure_note_names_the_radius_it_solved(case):
+    """A failed root find reports the clamped solve it ended on: the radius in
+    the note is the returned profile's edge radius and the excess area is that
+    profile's.  (The root find's current radius is the next one it would try;
+    the notes named it: 1735.21 nm for a profile clamped at 1735.24 nm, and
+    "below 252.3 nm" for a patch last solved at 282.1 nm.)"""
+    if case == "budget":  # the iteration budget ends the loop before the area is met
+        d = {"membrane": {"kappa": KAPPA, "tension": 0.01, "area": 1.0e7}, "pole": {"height": 1000.0},
+             "mesh": {"nodes": 40}, "solver": {"maxiter": 60}}
+        pattern = r"clamped at edge radius ([0-9.e+]+) nm holds ([-+][0-9.e+]+) nm\^2 more"
+    else:  # a force past the tether barrier draws the edge in to the root find's floor
+        f0 = closed_forms.tether_force(KAPPA, 0.01)
+        d = {"membrane": {"kappa": KAPPA, "tension": 0.01, "area": 1.0e6}, "force": {"value": 1.5 * f0},
+             "mesh": {"nodes": 40}}
+        pattern = r"finds no edge radius on this patch: clamped at ([0-9.e+]+) nm \([0-9.]+ of the flat patch radius\)" \
+                  r" the patch holds ([-+][0-9.e+]+) nm\^2 more"
+    scene = scene_from_dict(d)
+    eq = solve(scene)
+    assert not eq.converged
+    found = re.search(pattern, eq.message)
+    assert found, eq.message
+    radius, excess = float(found.group(1)), float(found.group(2))
+    assert radius == pytest.approx(eq.profile.r[-1], rel=1e-5), eq.message
+    assert excess == pytest.approx(eq.profile.area - scene.membrane.area, rel=1e-2), eq.message
+
+
+@pytest.mark.parametrize("edge", ["paper", "frame"])
+def test_pole_iterations_count_what_the_pole_height_needed(edge, monkeypatch):
+    """``pole_iterations`` counts the minimisations of the last stage up to the
+    one after which the pole sat at its height for good (the pole height is
+    recorded after every minimisation here).  Under "paper" the same loop goes
+    on minimising to place the edge radius: measured 3 of 4 on this tether
+    (the count was the joint loop's, 4); under "frame" the loop is the pole's."""
+    from energymin.solvers import equilibrium
+
+    heights, stage_starts = [], []
+    real = equilibrium.minimize
+
+    def recording(prob, x, *args, **kwargs):
+        m = real(prob, x, *args, **kwargs)
+        heights.append(float(prob.profile(m.x).pole_height))
+        return m
+
+    monkeypatch.setattr(equilibrium, "minimize", recording)
+    scene = _scene(TETHER_SMALL, 40, edge, gtol=1e-6)
+    eq = solve(scene, progress=lambda message: stage_starts.append(len(heights)))
+    assert eq.converged, eq.message
+    h = scene.pole.height
+    last = numpy.array(heights[stage_starts[-2]:])
+    off = numpy.flatnonzero(numpy.abs(last - h) > 1e-6 * h)
+    needed = off[-1] + 2 if off.size else 1
+    assert eq.pole_iterations == needed, (eq.pole_iterations, last - h)
+    if edge == "paper":
+        assert eq.edge_iterations == last.size > eq.pole_iterations
+    else:
+        assert eq.pole_iterations == last.size
+
+
+def test_a_pole_off_its_height_is_reported():
+    """The note comes from the returned profile: a budget spent before the pole
+    reaches its height says how far off it is (before, the note came only
+    when the loop's count reached MAX_OUTER = 200)."""
+    scene = with_changes(_scene(TETHER_SMALL, 40, "paper", gtol=1e-6), {"solver.maxiter": 30})
+    eq = solve(scene)
+    assert not eq.converged
+    assert abs(eq.pole_height - 1000.0) > 1e-3
+    found = re.search(r"pole height not reached: ([0-9.]+) nm against pole.height = 1000 nm", eq.message)
+    assert found, eq.message
+    assert float(found.group(1)) == pytest.approx(eq.pole_height, rel=1e-7)
