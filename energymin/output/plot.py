@@ -1,65 +1,91 @@
-"""Figures of a finished run (PNG), drawn with matplotlib.
+"""Figures of a finished run (PNG), drawn with matplotlib in the style of
+:mod:`energymin.output.style` (symbols with units, equal aspect for shapes).
 
 The functions never touch pyplot's global state nor the backend: when no axes is
 given they draw into a fresh :class:`matplotlib.figure.Figure` attached to an Agg
 canvas, so they work headless and do not disturb notebooks. Pass ``ax=`` to draw into
-your own axes (e.g. from ``plt.subplots()``).
+your own axes (e.g. from ``plt.subplots()``).  Every drawing function takes any
+result (:func:`as_drawable`): a run folder, an Equilibrium of
+:func:`energymin.solve`, a kinetics Run of :func:`energymin.simulate`, or a dict of
+profile columns.
 
-* :func:`plot_profile` - the membrane, mirrored about the symmetry axis, optionally
-  coloured by phi (or C, H, ...).
-* :func:`plot_curvature` - H and C against arclength.
-* :func:`plot_run` - writes ``profile.png`` and ``curvature.png`` into a run folder.
+* :func:`plot_profile` - the membrane, mirrored about the symmetry axis, at equal
+  aspect, optionally coloured by phi (or C, H, ...) on a scale fitted to the data.
+* :func:`plot_curvature` - H (and C on a coat) against arclength, the coat edge and
+  a tube's 1/(2 R0) marked, a pole spike clipped and said so.
+* :func:`plot_shape_sequence` - the saved shapes of a kinetics run, one panel each.
+* :func:`profile_figure`, :func:`curvature_figure`, :func:`timecourse_figure`,
+  :func:`shapes_figure`, :func:`phase_map_figure` - the figures ``energymin plot``
+  writes, as :class:`~matplotlib.figure.Figure` objects.
+* :func:`plot_run`, :func:`plot_kinetics`, :func:`plot_sweep` - write them as PNG.
 """
 
 from __future__ import annotations
 
 import csv
+import math
 import os
 import secrets
 import struct
+import textwrap
 import zipfile
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
-from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.patches import Rectangle
 
 from energymin.output import io as _io
+from energymin.output import style
 from energymin.output.names import SWEEP_FILE
+from energymin.scene import scene_to_dict
 
 __all__ = [
     "PlotInputError",
     "read_run_checked",
+    "as_drawable",
     "plot_profile",
     "plot_curvature",
+    "plot_shape_sequence",
     "plot_run",
+    "plot_kinetics",
     "plot_sweep",
+    "profile_figure",
+    "curvature_figure",
+    "timecourse_figure",
+    "shapes_figure",
+    "phase_map_figure",
     "zoom_radius",
+    "zoom_window",
+    "feature_extent",
     "COLOR_LABELS",
 ]
 
 #: Colour-bar labels for the quantities a profile can be coloured by.
-COLOR_LABELS = {
-    "phi": "phi (bound fraction)",
-    "C": "C, spontaneous curvature (1/nm)",
-    "H": "H, mean curvature (1/nm)",
-    "psi": "psi (rad)",
-    "z": "z (nm)",
-}
+COLOR_LABELS = {name: style.label(name, meaning=True) for name in ("phi", "C", "H", "psi", "z")}
 
-#: A zoom panel is added when the deformed region is smaller, in width and height,
+#: A zoom panel is added when the window and the shape's height are both smaller
 #: than this fraction of the full view's width (2 r_edge).
 ZOOM_FRACTION = 0.4
-#: |z| above this fraction of max |z| counts as "deformed" for the zoom.
-ZOOM_THRESHOLD = 0.01
-#: Zoom half-width = ZOOM_MARGIN * radius of the deformed region.
+#: The feature is where |z| exceeds this fraction of max |z| (its width: the largest r there).
+FEATURE_LEVEL = 0.5
+#: The feature meets the flat patch where |z| last exceeds this fraction of max |z|.
+FLAT_LEVEL = 0.05
+#: The zoom reaches this factor past where the feature meets the flat ...
 ZOOM_MARGIN = 1.3
-
-_CORTEX_STYLE = dict(color="0.6", lw=0.8, zorder=0)
-_AXIS_STYLE = dict(color="0.8", lw=0.6, ls=":", zorder=0)
+#: ... but at most this many feature widths from the axis.
+FEATURE_SPAN = 4.0
+#: A zoom window is at least this tall for its width (made taller, never stretched).
+MIN_ZOOM_RATIO = 0.3
+#: An overhang whose largest |psi| stays within this (rad, 6 degrees) of the vertical
+#: is a straight tube, not a bud.
+STRAIGHT_TUBE = 0.1
+#: The curvature axis shows H between these arclength quantiles (a pole spike clipped).
+ROBUST_QUANTILE = 0.005
 
 
 class PlotInputError(ValueError):
@@ -153,20 +179,96 @@ def csv_error():
     return csv.Error
 
 
-def _new_axes(figsize=(6.4, 4.8)):
-    fig = Figure(figsize=figsize, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig.add_subplot()
+# --------------------------------------------------------------------------------------
+# Any result -> profile columns, scene and summary
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Drawable:
+    """What a figure needs of a result, whatever it came as."""
+
+    profile: Mapping[str, Any]  # name -> (n,) arrays, pole first
+    scene: dict  # the scene as a dict (scene_to_dict's layout); {} if unknown
+    summary: dict  # summary.json's keys that are known; {} if none
+    name: str = ""
 
 
-def _profile_dict(profile: Any) -> Mapping[str, Any]:
-    """Accept a dict of arrays or anything with a ``.profile`` dict (io.SavedRun)."""
-    if hasattr(profile, "profile") and not isinstance(profile, Mapping):
-        profile = profile.profile
+def _scene_dict(scene) -> dict:
+    if scene is None:
+        return {}
+    if isinstance(scene, Mapping):
+        return dict(scene)
+    try:
+        return scene_to_dict(scene)
+    except (AttributeError, TypeError):
+        return {}
+
+
+def _equilibrium_columns(eq) -> dict:
+    """The profile.csv columns of an Equilibrium-like object (``.profile.r`` ...)."""
+    p = eq.profile
+    r = np.asarray(p.r, dtype=float)
+    phi = getattr(eq, "phi", None)
+    cols = {"s": np.asarray(p.s, float), "r": r, "z": np.asarray(p.z, float),
+            "psi": np.asarray(getattr(p, "psi_node", np.full(r.shape, np.nan)), float),
+            "H": np.asarray(getattr(p, "H", np.full(r.shape, np.nan)), float),
+            "C": np.asarray(getattr(eq, "C", np.zeros(r.shape)), float),
+            "phi": np.full(r.shape, np.nan) if phi is None else np.asarray(phi, float)}
+    return cols
+
+
+def as_drawable(result) -> _Drawable:
+    """Read what a figure needs from any result (duck typing, no import of the app).
+
+    Parameters
+    ----------
+    result : str, os.PathLike, SavedRun, Equilibrium, kinetics Run or mapping
+        A run folder (read with :func:`read_run_checked`); an
+        :class:`energymin.output.io.SavedRun`; an Equilibrium of
+        :func:`energymin.solve` (``.profile.r``, ``.profile.z`` ..., ``.C``,
+        ``.phi``, ``.scene``); a kinetics Run of :func:`energymin.simulate`
+        (its ``.final`` equilibrium, ``.stop_reason``); or a dict of (n,)
+        arrays ``s``, ``r``, ``z`` (and optionally ``psi``, ``H``, ``C``,
+        ``phi``) from pole to edge.
+
+    Returns
+    -------
+    _Drawable
+        ``profile`` (dict of (n,) arrays), ``scene`` (dict), ``summary`` (dict).
+    """
+    if isinstance(result, _Drawable):
+        return result
+    if isinstance(result, (str, os.PathLike)):
+        result = read_run_checked(result)
+    if isinstance(result, Mapping):
+        profile, scene, summary, name = result, {}, {}, ""
+    elif isinstance(getattr(result, "profile", None), Mapping):  # SavedRun
+        summary = dict(getattr(result, "summary", None) or {})
+        profile, scene = result.profile, _scene_dict(summary.get("scene"))
+        name = str(getattr(result, "name", "") or scene.get("name", ""))
+    elif hasattr(getattr(result, "final", None), "profile"):  # kinetics Run
+        eq = result.final
+        profile, scene = _equilibrium_columns(eq), _scene_dict(getattr(result, "scene", None) or eq.scene)
+        events = dict(getattr(getattr(result, "state", None), "events", None) or {})
+        events["stop_reason"] = getattr(result, "stop_reason", None)
+        summary = {"converged": getattr(result, "ok", None), "z_max": float(np.max(profile["z"])),
+                   "overhang": getattr(eq, "overhang", None), "events": events}
+        name = str(scene.get("name", ""))
+    elif hasattr(getattr(result, "profile", None), "r"):  # Equilibrium
+        profile, scene = _equilibrium_columns(result), _scene_dict(getattr(result, "scene", None))
+        summary = {"converged": getattr(result, "converged", None), "z_max": float(np.max(profile["z"])),
+                   "overhang": getattr(result, "overhang", None), "message": getattr(result, "message", "")}
+        name = str(scene.get("name", ""))
+    else:
+        raise TypeError(f"cannot draw a {type(result).__name__}: expected a run folder, an Equilibrium, "
+                        "a kinetics Run or a dict of profile columns (s, r, z)")
     for key in ("s", "r", "z"):
         if key not in profile:
             raise KeyError(f"profile has no {key!r} column")
-    return profile
+    return _Drawable(profile=profile, scene=scene, summary=summary, name=name)
+
+
+def _profile_dict(result) -> Mapping[str, Any]:
+    return as_drawable(result).profile
 
 
 def _column(profile: Mapping[str, Any], name: str | None) -> np.ndarray | None:
@@ -193,107 +295,110 @@ def _mirror(r: np.ndarray, *cols: np.ndarray) -> tuple[np.ndarray, ...]:
     return (mirrored(r, -1.0),) + tuple(mirrored(c, 1.0) for c in cols)
 
 
-def _clim(name: str, values: np.ndarray) -> tuple[float, float]:
-    if name == "phi":
-        return 0.0, 1.0
+def _clim(values: np.ndarray) -> tuple[float, float]:
+    """The data range of a colour scale (padded when the field is uniform)."""
     lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
     if lo == hi:
-        pad = abs(lo) * 0.05 or 1.0
+        pad = abs(lo) * 0.05 or 0.05
         lo, hi = lo - pad, hi + pad
     return lo, hi
 
 
+def colorbar_label(name: str, lo: float | None = None, hi: float | None = None) -> str:
+    """Symbol, unit and, when the scale was fitted, the range it shows."""
+    text = COLOR_LABELS.get(name, name)
+    if lo is not None and hi is not None:
+        text += "\n" + style.range_note(lo, hi)
+    return text
+
+
+def _profile_line(ax, r, z, c, cmap, clim, lw, offset=0.0):
+    """The mirrored section as a plain line (c None) or a LineCollection coloured by c."""
+    if c is None:
+        x, y = _mirror(r, z)
+        (line,) = ax.plot(x + offset, y, color="C0", lw=lw * 0.75, solid_capstyle="round")
+        return line
+    x, y, cv = _mirror(r, z, c)
+    pts = np.column_stack([x + offset, y])
+    segs = np.stack([pts[:-1], pts[1:]], axis=1)
+    lc = LineCollection(segs, cmap=cmap, linewidths=lw, capstyle="round")
+    lc.set_array(0.5 * (cv[:-1] + cv[1:]))
+    lc.set_clim(*clim)
+    ax.add_collection(lc, autolim=True)
+    ax.autoscale_view()
+    return lc
+
+
 def plot_profile(
-    profile: Mapping[str, Any],
+    result,
     ax=None,
     color_by: str | None = "phi",
     *,
-    cmap: str = "viridis",
+    cmap: str = style.CMAP,
     clim: tuple[float, float] | None = None,
     colorbar: bool = True,
     lw: float = 2.0,
 ) -> list:
-    """Draw the membrane section, mirrored about the symmetry axis.
+    """Draw the membrane section, mirrored about the symmetry axis, at equal aspect.
 
-    ``profile`` is a dict with (n,) arrays ``s``, ``r``, ``z`` from pole to edge (and
-    optionally ``phi``, ``C``, ``H``), e.g. :func:`energymin.output.io.read_profile`'s result.
-    If ``color_by`` names a column present and not all NaN, the line is a
-    :class:`~matplotlib.collections.LineCollection` coloured by it (``cmap``; limits
-    ``clim``, default [0, 1] for phi and the data range otherwise) with a colour bar
-    when ``colorbar``; else a plain line. The cortex plane z = 0 is a thin grey line.
-    Equal aspect (adjustable limits), labels "r (nm)", "z (nm)".
+    Parameters
+    ----------
+    result : run folder, Equilibrium, kinetics Run, SavedRun or dict
+        Anything :func:`as_drawable` reads: (n,) arrays ``s``, ``r``, ``z`` (nm)
+        from pole to edge, and optionally ``phi``, ``C`` (1/nm), ``H`` (1/nm).
+    ax : matplotlib Axes, optional
+        Drawn into a fresh figure (Agg canvas, pyplot untouched) when absent.
+    color_by : str or None
+        A column to colour the line by; a plain line when it is absent or all NaN.
+    cmap : str
+    clim : (2,) float, optional
+        Colour limits; by default the data's range, and the colour bar says so
+        (``"colour range 0.80-0.91, fitted to the data"``).
+    colorbar : bool
+    lw : float
+        Line width, points.
 
-    Returns the list of artists made: the line (Line2D or LineCollection), the cortex
-    line, the symmetry-axis line, and the colour bar if one was drawn.
+    Returns
+    -------
+    list
+        The line (Line2D or LineCollection), the cortex line z = 0, the
+        symmetry-axis line r = 0, and the colour bar if one was drawn.
     """
-    profile = _profile_dict(profile)
+    profile = _profile_dict(result)
     if ax is None:
         ax = _new_axes()
     r = np.asarray(profile["r"], dtype=float)
     z = np.asarray(profile["z"], dtype=float)
     c = _column(profile, color_by)
-
-    artists: list = []
-    if c is None:
-        x, y = _mirror(r, z)
-        (line,) = ax.plot(x, y, color="C0", lw=lw * 0.75, solid_capstyle="round")
-        artists.append(line)
-    else:
-        x, y, cv = _mirror(r, z, c)
-        pts = np.column_stack([x, y])
-        segs = np.stack([pts[:-1], pts[1:]], axis=1)
-        vals = 0.5 * (cv[:-1] + cv[1:])
-        lo, hi = clim if clim is not None else _clim(color_by, cv)
-        lc = LineCollection(segs, cmap=cmap, linewidths=lw, capstyle="round")
-        lc.set_array(vals)
-        lc.set_clim(lo, hi)
-        ax.add_collection(lc, autolim=True)
-        ax.autoscale_view()
-        artists.append(lc)
-    artists.append(ax.axhline(0.0, **_CORTEX_STYLE))
-    artists.append(ax.axvline(0.0, **_AXIS_STYLE))
+    fitted = clim is None
+    lims = (_clim(c) if fitted else clim) if c is not None else None
+    artists: list = [_profile_line(ax, r, z, c, cmap, lims, lw)]
+    artists.append(ax.axhline(0.0, **style.CORTEX))
+    artists.append(ax.axvline(0.0, **style.SYMMETRY_AXIS))
     if c is not None and colorbar:
         cb = ax.figure.colorbar(artists[0], ax=ax)
-        cb.set_label(COLOR_LABELS.get(color_by, color_by))
+        cb.set_label(colorbar_label(color_by, *lims) if fitted else colorbar_label(color_by))
         artists.append(cb)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("r (nm)")
-    ax.set_ylabel("z (nm)")
+    ax.set_xlabel(style.label("r"))
+    ax.set_ylabel(style.label("z"))
     return artists
 
 
-def plot_curvature(profile: Mapping[str, Any], ax=None) -> list:
-    """Plot H and C (1/nm) against arclength s (nm) on one axes, with a legend.
-
-    Columns absent or all NaN are skipped. Returns the lines made and the legend.
-    """
-    profile = _profile_dict(profile)
-    if ax is None:
-        ax = _new_axes()
-    s = np.asarray(profile["s"], dtype=float)
-    artists: list = []
-    for name, label, style in (
-        ("H", "H, mean curvature", dict(color="C0", lw=1.5)),
-        ("C", "C, spontaneous curvature", dict(color="C3", lw=1.5, ls="--")),
-    ):
-        col = _column(profile, name)
-        if col is not None:
-            (line,) = ax.plot(s, col, label=label, **style)
-            artists.append(line)
-    artists.append(ax.axhline(0.0, **_CORTEX_STYLE))
-    ax.set_xlabel("s (nm)")
-    ax.set_ylabel("curvature (1/nm)")
-    if len(artists) > 1:
-        artists.append(ax.legend(loc="best"))
-    return artists
+def _new_axes(figsize=(6.4, 4.8)):
+    return style.new_figure(*figsize).add_subplot()
 
 
-def zoom_radius(profile: Mapping[str, Any]) -> float | None:
-    """Half-width (nm) of a zoom onto the deformed region, or None if not worth it.
+# --------------------------------------------------------------------------------------
+# The zoom onto the feature
+# --------------------------------------------------------------------------------------
+def feature_extent(profile) -> tuple[float, float] | None:
+    """Size (nm) of the feature a zoom shows: (its width, where it meets the flat).
 
-    The deformed region is where |z| > ZOOM_THRESHOLD * max |z|; a zoom is proposed
-    when both its width (2 r) and its height are below ZOOM_FRACTION of the full
-    view's width 2 r_edge (a tall tether is visible unzoomed; a small bud is not).
+    The feature (a bud, a tether's tube, a dome) is the part of the profile
+    higher than FEATURE_LEVEL of max |z|: its width is the largest r there.
+    It meets the flat patch where |z| last exceeds FLAT_LEVEL of max |z|.
+    None for a flat profile.
     """
     profile = _profile_dict(profile)
     r = np.asarray(profile["r"], dtype=float)
@@ -301,40 +406,259 @@ def zoom_radius(profile: Mapping[str, Any]) -> float | None:
     if r.size == 0 or not np.isfinite(z).any():
         return None
     zmax = np.nanmax(z)
-    r_edge = np.nanmax(r)
-    if not zmax > 0 or not r_edge > 0:
+    if not zmax > 0 or not np.nanmax(r) > 0:
         return None
-    r_def = float(np.nanmax(r[z > ZOOM_THRESHOLD * zmax]))
-    z_signed = np.asarray(profile["z"], dtype=float)
-    z_extent = float(np.nanmax(z_signed) - min(0.0, np.nanmin(z_signed)))
-    # the full view is 2 r_edge wide: zoom only if the shape is small in both directions
-    if max(2.0 * r_def, z_extent) >= ZOOM_FRACTION * 2.0 * r_edge:
+    width = float(np.nanmax(r[z > FEATURE_LEVEL * zmax]))
+    foot = float(np.nanmax(r[z > FLAT_LEVEL * zmax]))
+    return max(width, 1e-9 * float(np.nanmax(r))), max(foot, width)
+
+
+def zoom_radius(profile) -> float | None:
+    """Half-width (nm) of a zoom onto the feature, or None if not worth it.
+
+    The window reaches ZOOM_MARGIN times past where the feature meets the flat
+    patch, but no more than FEATURE_SPAN feature widths (see
+    :func:`feature_extent`): a 60 nm bud gets a window of a few hundred nm,
+    not the patch.  A zoom is proposed when both the window's width and the
+    shape's height are below ZOOM_FRACTION of the full view's width 2 r_edge
+    (a tall tether is visible unzoomed; a small bud is not).
+    """
+    profile = _profile_dict(profile)
+    extent = feature_extent(profile)
+    if extent is None:
         return None
-    return min(r_edge, max(ZOOM_MARGIN * r_def, 1e-6 * r_edge))
+    width, foot = extent
+    r_edge = float(np.nanmax(np.asarray(profile["r"], dtype=float)))
+    half = min(ZOOM_MARGIN * foot, FEATURE_SPAN * width)
+    half = max(half, ZOOM_MARGIN * width)
+    z = np.asarray(profile["z"], dtype=float)
+    z_extent = float(np.nanmax(z) - min(0.0, np.nanmin(z)))
+    if max(2.0 * half, z_extent) >= ZOOM_FRACTION * 2.0 * r_edge:
+        return None
+    return min(r_edge, half)
 
 
-#: A zoom window flatter than this (height / width) is drawn with a stretched z axis.
-FLAT_ZOOM_RATIO = 0.2
+def zoom_window(profile, half_width: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(xlim, ylim) of an equal-aspect zoom onto |r| < half_width (nm).
 
-
-def _apply_zoom(ax, profile: Mapping[str, Any], half_width: float) -> bool:
-    """Zoom ``ax`` onto |r| < half_width; True if the z axis had to be stretched."""
+    The heights of every node inside the window are shown with a margin; a
+    window flatter than MIN_ZOOM_RATIO (height / width) is made taller around
+    the shape rather than stretching z.
+    """
+    profile = _profile_dict(profile)
     r = np.asarray(profile["r"], dtype=float)
     z = np.asarray(profile["z"], dtype=float)
     inside = r <= half_width
     zlo = min(0.0, float(np.nanmin(z[inside])))
     zhi = max(0.0, float(np.nanmax(z[inside])))
     pad = 0.08 * max(zhi - zlo, 1e-9)
-    stretched = (zhi - zlo + 2 * pad) < FLAT_ZOOM_RATIO * 2 * half_width
-    if stretched:
-        # a shallow shape to scale would be a thin strip: drop the equal aspect
-        ax.set_aspect("auto")
-    else:
-        # both limits are fixed here, so keep the aspect by shaping the box instead
-        ax.set_aspect("equal", adjustable="box")
-    ax.set_xlim(-half_width, half_width)
-    ax.set_ylim(zlo - pad, zhi + pad)
-    return stretched
+    zlo, zhi = zlo - pad, zhi + pad
+    need = MIN_ZOOM_RATIO * 2.0 * half_width
+    if zhi - zlo < need:
+        mid = 0.5 * (zlo + zhi)
+        zlo, zhi = mid - 0.5 * need, mid + 0.5 * need
+    return (-half_width, half_width), (zlo, zhi)
+
+
+def _apply_zoom(ax, profile, half_width: float) -> None:
+    """Zoom ``ax`` onto |r| < half_width at equal aspect (the box takes the shape)."""
+    xlim, ylim = zoom_window(profile, half_width)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+
+
+# --------------------------------------------------------------------------------------
+# Curvature
+# --------------------------------------------------------------------------------------
+def coat_edge_arclength(profile, coat_area: float) -> float | None:
+    """Arclength (nm) where the area from the pole reaches the coat's area (nm^2).
+
+    The area coordinate a(s) = integral of 2 pi r ds (trapezoid on the nodes)
+    carries the coat (docs/model.md); None when the patch is smaller.
+    """
+    profile = _profile_dict(profile)
+    s = np.asarray(profile["s"], float)
+    r = np.asarray(profile["r"], float)
+    a = np.concatenate([[0.0], np.cumsum(np.pi * (r[1:] + r[:-1]) * np.diff(s))])
+    if not coat_area > 0 or a[-1] < coat_area:
+        return None
+    return float(np.interp(coat_area, a, s))
+
+
+def tether_radius(scene: Mapping[str, Any]) -> float | None:
+    """R0 = sqrt(kappa / (4 lambda0)) (nm) of a scene pulled at its pole, else None."""
+    if not ("force" in scene or "pole" in scene):
+        return None
+    mem = scene.get("membrane") or {}
+    kappa, tension = mem.get("kappa"), mem.get("tension")
+    if not (isinstance(kappa, (int, float)) and isinstance(tension, (int, float)) and kappa > 0 and tension > 0):
+        return None
+    return math.sqrt(kappa / (4.0 * tension))
+
+
+def robust_range(s, values, quantile: float = ROBUST_QUANTILE) -> tuple[float, float]:
+    """Limits that show a curve sampled evenly in arclength, spikes aside.
+
+    The curve is resampled on 2001 points evenly spaced in s and the
+    ``quantile`` and ``1 - quantile`` quantiles taken, so a spike over a
+    short stretch of arclength (the ln r divergence of H at a pulled pole)
+    does not flatten the rest.  0 is always included.
+    """
+    s = np.asarray(s, float)
+    v = np.asarray(values, float)
+    ok = np.isfinite(v) & np.isfinite(s)
+    if not ok.any():
+        return -1.0, 1.0
+    s, v = s[ok], v[ok]
+    if s[-1] > s[0]:
+        v = np.interp(np.linspace(s[0], s[-1], 2001), s, v)
+    lo, hi = np.quantile(v, [quantile, 1.0 - quantile])
+    return min(0.0, float(lo)), max(0.0, float(hi))
+
+
+def plot_curvature(result, ax=None, *, s_max: float | None = None) -> list:
+    """H (and C on a coat) in 1/nm against arclength s (nm), with the marks that apply.
+
+    Parameters
+    ----------
+    result : run folder, Equilibrium, kinetics Run, SavedRun or dict
+        See :func:`as_drawable`.  With a scene (not a bare dict) the coat edge
+        (where the area from the pole reaches ``curvature.area``) and, for a
+        pulled pole, the tube's 1/(2 R0) = 1/(2 sqrt(kappa/(4 lambda0))) are marked.
+    ax : matplotlib Axes, optional
+    s_max : float, optional
+        Draw only s <= s_max (nm).
+
+    Returns
+    -------
+    list
+        The H line, the C line (only where the scene has a coat or C is not all
+        zero), the marks, and the legend.
+
+    Notes
+    -----
+    The y range is :func:`robust_range` of H in arclength; when H leaves it
+    (at a pulled pole, where H diverges like ln r), the curve is clipped, the
+    axis label says "clipped" and a note gives the largest value and where.
+    """
+    d = as_drawable(result)
+    profile = d.profile
+    if ax is None:
+        ax = _new_axes()
+    s = np.asarray(profile["s"], dtype=float)
+    keep = np.ones(s.shape, bool) if s_max is None else s <= s_max
+    artists: list = []
+    H = _column(profile, "H")
+    C = _column(profile, "C")
+    has_coat = bool("curvature" in d.scene or "lipids" in d.scene) if d.scene else \
+        (C is not None and bool(np.any(C != 0)))
+    if C is not None and not has_coat:
+        C = None
+    lo, hi = 0.0, 0.0
+    if H is not None:
+        (line,) = ax.plot(s[keep], H[keep], label=style.label("H", meaning=True).replace(" (1/nm)", ""),
+                          color="C0", lw=1.5)
+        artists.append(line)
+        lo, hi = robust_range(s[keep], H[keep])
+    if C is not None:
+        (line,) = ax.plot(s[keep], C[keep], label=style.label("C", meaning=True).replace(" (1/nm)", ""),
+                          color="C3", lw=1.5, ls="--")
+        artists.append(line)
+        lo, hi = min(lo, float(np.nanmin(C[keep]))), max(hi, float(np.nanmax(C[keep])))
+    r0 = tether_radius(d.scene)
+    z = np.asarray(profile["z"], float)
+    if r0 is not None and float(np.nanmax(z)) > 2.0 * r0:
+        target = 1.0 / (2.0 * r0)
+        artists.append(ax.axhline(target, label=rf"$1/(2R_0)$ = {target:.3g} 1/nm, tube of $R_0$ = {r0:.3g} nm",
+                                  **style.MARK))
+        hi = max(hi, target)
+    coat = (d.scene.get("curvature") or {}).get("area") if d.scene else None
+    s_coat = coat_edge_arclength(profile, float(coat)) if isinstance(coat, (int, float)) else None
+    if s_coat is not None and (s_max is None or s_coat <= s_max):
+        artists.append(ax.axvline(s_coat, label=f"coat edge, s = {s_coat:.3g} nm", color="0.35", lw=0.9, ls=":"))
+    artists.append(ax.axhline(0.0, **style.CORTEX))
+    pad = 0.08 * ((hi - lo) or 1e-3)
+    ylo, yhi = lo - pad, hi + pad
+    ax.set_ylim(ylo, yhi)
+    ax.set_xlabel(style.label("s"))
+    ylabel = "$H$, $C$ (1/nm)" if C is not None else style.label("H")
+    if H is not None:
+        h = H[keep]
+        out = np.isfinite(h) & ((h > yhi) | (h < ylo))
+        if out.any():
+            k = int(np.nanargmax(np.abs(h)))
+            ylabel += ", clipped"
+            artists.append(ax.annotate(f"clipped: $H$ = {h[k]:.3g} 1/nm at s = {s[keep][k]:.3g} nm",
+                                       xy=(0.98, 0.97), xycoords="axes fraction", ha="right", va="top",
+                                       fontsize=style.NOTE_SIZE, color="0.3"))
+    ax.set_ylabel(ylabel)
+    if len(artists) > 1:
+        artists.append(ax.legend(loc="center right", fontsize=style.NOTE_SIZE, frameon=False))
+    return artists
+
+
+# --------------------------------------------------------------------------------------
+# Titles
+# --------------------------------------------------------------------------------------
+def shape_word(d: _Drawable) -> str | None:
+    """"overhang", "no overhang" or, for an overhang whose walls stay within
+    STRAIGHT_TUBE of the vertical, "straight tube" (a tether is not a bud)."""
+    oh = d.summary.get("overhang")
+    if oh is None:
+        return None
+    if not oh:
+        return "no overhang"
+    psi = _column(d.profile, "psi")
+    if psi is not None and float(np.nanmax(np.abs(psi))) < 0.5 * np.pi + STRAIGHT_TUBE:
+        return f"straight tube (max $|\\psi|$ = {np.degrees(np.nanmax(np.abs(psi))):.0f}°)"
+    return "overhang"
+
+
+def outcome(d: _Drawable) -> tuple[str, str | None]:
+    """(short outcome, the stop reason in full or None) of a run.
+
+    A kinetics run says how it ended (completed, pinch-off at t, stopped at
+    t) rather than "converged"; a static run whether it converged.
+    """
+    ev = d.summary.get("events") or {}
+    if "stop_reason" in ev and ev.get("stop_reason") is not None:
+        reason = str(ev["stop_reason"])
+        t_stop = ev.get("stop_t")
+        t_end = (d.summary.get("kinetics") or {}).get("t_end")
+        if reason == "completed":
+            return (f"completed, t = {t_end:g} s" if isinstance(t_end, (int, float)) else "completed"), None
+        at = f" at t = {t_stop:g} s" if isinstance(t_stop, (int, float)) else ""
+        if reason.startswith("pinch-off"):
+            return f"pinch-off{at}", reason
+        if reason.startswith("runaway"):
+            return f"runaway{at}", reason
+        return f"stopped early{at}", reason
+    conv = d.summary.get("converged")
+    if conv is None:
+        return "", None
+    if conv:
+        return "converged", None
+    return "NOT converged", d.summary.get("message") or None
+
+
+def _title(d: _Drawable) -> str:
+    parts = [d.name] if d.name else []
+    zmax = d.summary.get("z_max")
+    if isinstance(zmax, (int, float)):
+        parts.append(f"$z_\\mathrm{{max}}$ = {zmax:.4g} nm")
+    word = shape_word(d)
+    if word:
+        parts.append(word)
+    short, reason = outcome(d)
+    if short:
+        parts.append(short)
+    title = ", ".join(parts)
+    if reason and not reason.startswith("pinch-off"):
+        title += "\n" + textwrap.fill(reason, 110)
+    elif reason:
+        title += f" ({reason.partition(': ')[2] or reason})"
+    return title
 
 
 def _save(fig: Figure, path: Path, dpi: int) -> Path:
@@ -349,96 +673,94 @@ def _save(fig: Figure, path: Path, dpi: int) -> Path:
     return path
 
 
-def _color_for_run(run: _io.SavedRun) -> str | None:
+def _color_for(d: _Drawable) -> str | None:
     """phi when the scene models linkers, else C when it has a coat, else plain."""
-    scene = run.scene
-    if "linkers" in scene and _column(run.profile, "phi") is not None:
+    scene = d.scene
+    if "linkers" in scene and _column(d.profile, "phi") is not None:
         return "phi"
-    c = _column(run.profile, "C")
-    if "curvature" in scene and c is not None and np.nanmax(c) != np.nanmin(c):
+    c = _column(d.profile, "C")
+    if ("curvature" in scene or "lipids" in scene) and c is not None and np.nanmax(c) != np.nanmin(c):
         return "C"
     return None
 
 
-def _title(run: _io.SavedRun) -> str:
-    sm = run.summary
-    parts = [run.name]
-    zmax = sm.get("z_max")
-    if isinstance(zmax, (int, float)):
-        parts.append(f"z_max = {zmax:.4g} nm")
-    if sm.get("overhang") is not None:
-        parts.append("overhang" if sm["overhang"] else "no overhang")
-    if sm.get("converged") is not None:
-        parts.append("converged" if sm["converged"] else "NOT converged")
-    return ", ".join(parts)
+# --------------------------------------------------------------------------------------
+# The figures of a run
+# --------------------------------------------------------------------------------------
+def profile_figure(result) -> Figure:
+    """The figure of ``profile.png``: the whole patch and, for a small feature, a zoom.
 
-
-def plot_run(outdir: str | os.PathLike, dpi: int = 150) -> list[Path]:
-    """Write ``profile.png`` and ``curvature.png`` of a finished run into ``outdir``.
-
-    The profile is coloured by phi when the summary's scene has a "linkers" table and
-    phi is present (by C when it has a "curvature" table instead; plain otherwise).
-    When the deformed region (|z| > 1% of max |z|) is much smaller than the patch
-    (see :func:`zoom_radius`), both figures get a second panel zoomed onto it.
-    Returns the paths written.
+    Both panels at equal aspect; the zoom's window (:func:`zoom_radius`) is
+    outlined on the whole patch.  Coloured by phi (linkers) or C (a coat),
+    on one colour bar fitted to the data.
     """
-    outdir = Path(outdir)
-    run = read_run_checked(outdir)
-    prof = run.profile
-    color_by = _color_for_run(run)
+    d = as_drawable(result)
+    prof = d.profile
+    color_by = _color_for(d)
     half = zoom_radius(prof)
-    title = _title(run)
     ncols = 2 if half is not None else 1
-    paths = []
-
-    # profile.png
-    fig = Figure(figsize=(6.0 * ncols + 1.0, 5.0), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = style.new_figure(style.PANEL_WIDTH * ncols + 1.2, style.PANEL_HEIGHT)
     axes = fig.subplots(1, ncols, squeeze=False)[0]
+    c = _column(prof, color_by)
+    lims = _clim(c) if c is not None else None
     mappable = None
-    for i, ax in enumerate(axes):
-        arts = plot_profile(prof, ax=ax, color_by=color_by, colorbar=False)
-        if color_by is not None:
+    for ax in axes:
+        arts = plot_profile(prof, ax=ax, color_by=color_by, clim=lims, colorbar=False)
+        if c is not None:
             mappable = arts[0]
     r_edge = float(np.nanmax(prof["r"]))
     if half is not None:
-        axes[0].set_title(f"full patch (r_edge = {r_edge:.4g} nm)")
-        stretched = _apply_zoom(axes[1], prof, half)
-        note = " (z axis stretched)" if stretched else ""
-        axes[1].set_title(f"zoom: |r| < {half:.4g} nm{note}")
+        axes[0].set_title(f"whole patch ($r_\\mathrm{{edge}}$ = {r_edge:.4g} nm)", fontsize=style.TITLE_SIZE)
+        (xlo, xhi), (ylo, yhi) = zoom_window(prof, half)
+        axes[0].add_patch(Rectangle((xlo, ylo), xhi - xlo, yhi - ylo, fill=False, lw=0.8, ec="0.3", zorder=2))
+        _apply_zoom(axes[1], prof, half)
+        axes[1].set_title(f"zoom onto the feature: $|r|$ < {half:.4g} nm", fontsize=style.TITLE_SIZE)
     if mappable is not None:
         cb = fig.colorbar(mappable, ax=list(axes))
-        cb.set_label(COLOR_LABELS.get(color_by, color_by))
-    fig.suptitle(title)
-    paths.append(_save(fig, outdir / "profile.png", dpi))
+        cb.set_label(colorbar_label(color_by, *lims))
+    fig.suptitle(_title(d), fontsize=style.TITLE_SIZE + 1)
+    return fig
 
-    # curvature.png
-    fig = Figure(figsize=(6.0 * ncols, 4.5), layout="constrained")
-    FigureCanvasAgg(fig)
+
+def curvature_figure(result) -> Figure:
+    """The figure of ``curvature.png``: H (and C) against s; a zoom panel with the profile's."""
+    d = as_drawable(result)
+    prof = d.profile
+    half = zoom_radius(prof)
+    ncols = 2 if half is not None else 1
+    fig = style.new_figure(style.PANEL_WIDTH * ncols + 0.6, style.PANEL_HEIGHT)
     axes = fig.subplots(1, ncols, squeeze=False)[0]
-    for ax in axes:
-        plot_curvature(prof, ax=ax)
+    plot_curvature(d, ax=axes[0])
     if half is not None:
         s = np.asarray(prof["s"], dtype=float)
-        r = np.asarray(prof["r"], dtype=float)
-        inside = r <= half
+        inside = np.asarray(prof["r"], dtype=float) <= half
         # arclength up to the first node beyond the zoom radius (overhangs included)
         s_hi = float(s[np.argmax(~inside)]) if (~inside).any() else float(s[-1])
-        axes[0].set_title("whole profile")
+        axes[0].set_title("whole profile", fontsize=style.TITLE_SIZE)
+        plot_curvature(d, ax=axes[1], s_max=s_hi)
         axes[1].set_xlim(float(s[0]), s_hi)
-        H = _column(prof, "H")
-        C = _column(prof, "C")
-        vals = [v[s <= s_hi] for v in (H, C) if v is not None]
-        if vals:
-            v = np.concatenate(vals)
-            v = v[np.isfinite(v)]
-            if v.size:
-                lo, hi = min(0.0, v.min()), max(0.0, v.max())
-                pad = 0.08 * (hi - lo or 1.0)
-                axes[1].set_ylim(lo - pad, hi + pad)
-        axes[1].set_title(f"zoom: s < {s_hi:.4g} nm")
-    fig.suptitle(title)
-    paths.append(_save(fig, outdir / "curvature.png", dpi))
+        axes[1].set_title(f"the feature: $s$ < {s_hi:.4g} nm ($|r|$ < {half:.4g} nm)", fontsize=style.TITLE_SIZE)
+        if axes[0].get_legend() is not None and axes[1].get_legend() is not None:
+            axes[0].get_legend().remove()
+    fig.suptitle(_title(d), fontsize=style.TITLE_SIZE + 1)
+    return fig
+
+
+def plot_run(outdir: str | os.PathLike, dpi: int = style.DPI) -> list[Path]:
+    """Write ``profile.png`` and ``curvature.png`` of a finished run into ``outdir``.
+
+    The profile is coloured by phi when the summary's scene has a "linkers" table and
+    phi is present (by C when it has a coat instead; plain otherwise), on a colour
+    scale fitted to the data.  When the feature (bud, tube, dome) is much smaller
+    than the patch (see :func:`zoom_radius`), both figures get a second panel
+    zoomed onto it, at equal aspect.  A kinetics run also gets ``timecourse.png``
+    and ``shapes.png`` (:func:`plot_kinetics`).  Returns the paths written.
+    """
+    outdir = Path(outdir)
+    run = read_run_checked(outdir)
+    d = as_drawable(run)
+    paths = [_save(profile_figure(d), outdir / "profile.png", dpi),
+             _save(curvature_figure(d), outdir / "curvature.png", dpi)]
     if run.timeseries is not None:
         paths.extend(plot_kinetics(outdir, run, dpi))
     return paths
@@ -480,102 +802,212 @@ def load_shapes(outdir: str | os.PathLike) -> list[dict]:
     return shapes
 
 
-def plot_shape_sequence(shapes, ax=None, color_by="phi", max_shapes=8):
-    """Shapes of a kinetics run side by side (mirrored), coloured by phi (or C).
+def _shapes_of(result) -> list[dict]:
+    """The saved shapes of a kinetics run folder, a Run (``.state.shapes``) or a list."""
+    if isinstance(result, (str, os.PathLike)):
+        return load_shapes(result)
+    state = getattr(result, "state", None)
+    if state is not None and hasattr(state, "shapes"):
+        return list(state.shapes)
+    return list(result)
 
-    Each shape is cropped to the region that deforms (|z| above 10% of the
-    largest height over all shapes, with a margin) and drawn at equal
-    aspect, labelled with its time.  Returns the artists.
+
+def pick_shapes(shapes, max_shapes: int = 8, keep_times=()) -> list[int]:
+    """Indices of at most ``max_shapes`` shapes evenly spread in order, the first and
+    last always, and the shapes at ``keep_times`` (s; e.g. the first overhang)."""
+    n = len(shapes)
+    pick = set(np.linspace(0, n - 1, min(max_shapes, n)).round().astype(int).tolist())
+    for t in keep_times:
+        k = next((i for i, sh in enumerate(shapes) if t is not None and sh["t"] == t), None)
+        if k is not None and k not in pick:
+            # replace the nearest evenly spread shape that is not the first or last
+            inner = sorted(pick - {0, n - 1}, key=lambda i: abs(i - k))
+            if inner and len(pick) >= max_shapes:
+                pick.discard(inner[0])
+            pick.add(k)
+    return sorted(pick)
+
+
+def sequence_window(shapes) -> tuple[float, float, float]:
+    """(half-width, z low, z high), nm: one equal-aspect window for all ``shapes``.
+
+    Sized to the feature: the largest :func:`zoom_radius` of the shapes (or
+    where the feature meets the flat, with a margin, when no zoom is proposed).
     """
+    halves = [zoom_radius(sh) for sh in shapes]
+    extents = [feature_extent(sh) for sh in shapes]
+    r_edge = float(np.nanmax(shapes[-1]["r"]))
+    if any(h is not None for h in halves):
+        half = max(h for h in halves if h is not None)
+    elif any(e is not None for e in extents):
+        half = min(r_edge, max(ZOOM_MARGIN * e[1] for e in extents if e is not None))
+    else:
+        half = r_edge
+    zlo, zhi = 0.0, 0.0
+    for sh in shapes:
+        inside = np.asarray(sh["r"], float) <= half
+        z = np.asarray(sh["z"], float)[inside]
+        zlo, zhi = min(zlo, float(z.min())), max(zhi, float(z.max()))
+    pad = 0.1 * ((zhi - zlo) or half)
+    zlo, zhi = zlo - pad, zhi + pad
+    if zhi - zlo < MIN_ZOOM_RATIO * 2 * half:
+        mid, need = 0.5 * (zlo + zhi), MIN_ZOOM_RATIO * 2 * half
+        zlo, zhi = mid - 0.5 * need, mid + 0.5 * need
+    return half, zlo, zhi
 
-    if ax is None:
-        ax = _new_axes(figsize=(10, 4))
-    pick = np.unique(np.linspace(0, len(shapes) - 1, min(max_shapes, len(shapes))).round().astype(int))
-    chosen = [shapes[k] for k in pick]
-    zmax = max(float(np.nanmax(np.abs(sh["z"]))) for sh in chosen) or 1.0
-    reach = 0.0
-    for sh in chosen:
-        r, z = np.asarray(sh["r"], float), np.asarray(sh["z"], float)
-        lifted = np.abs(z) > 0.1 * zmax
-        if lifted.any():
-            reach = max(reach, float(r[lifted].max()))
-    half = 1.3 * reach if reach > 0 else float(np.nanmax(shapes[0]["r"]))
+
+#: Width (inches) of one panel of shapes.png.
+SHAPE_PANEL = 1.7
+
+
+def _sequence_axes(chosen, colorbar_room=1.6):
+    """A row of panels for the shapes, the figure's height fitted to the window's aspect."""
+    half, zlo, zhi = sequence_window(chosen)
+    height = min(6.0, max(1.8, SHAPE_PANEL * (zhi - zlo) / (2 * half) + 1.3))
+    fig = style.new_figure(SHAPE_PANEL * len(chosen) + colorbar_room, height)
+    return fig.subplots(1, len(chosen), sharey=True, squeeze=False)[0]
+
+
+def plot_shape_sequence(result, axes=None, color_by="phi", max_shapes=8, events=None):
+    """Shapes of a kinetics run in small panels, each with its own r axis, at equal aspect.
+
+    Parameters
+    ----------
+    result : run folder, kinetics Run or list of dict
+        Shapes as :func:`load_shapes` gives them (``t`` and (n,) profile columns).
+    axes : sequence of matplotlib Axes, optional
+        One per shape drawn (see :func:`pick_shapes`); a fresh figure when absent.
+    color_by : str
+        Colour field; the scale spans the drawn shapes' values and the colour
+        bar says so.
+    max_shapes : int
+    events : dict, optional
+        summary.json's "events": the first-overhang and stop shapes are
+        always drawn and their panels say so.
+
+    Returns
+    -------
+    list
+        The lines drawn (one per shape) and the panel titles.  The common
+        window is sized to the feature of the shapes (:func:`zoom_radius` of
+        each, the largest), the same in every panel.
+    """
+    shapes = _shapes_of(result)
+    events = events or {}
+    t_oh, t_stop = events.get("first_overhang_t"), events.get("stop_t")
+    chosen = [shapes[k] for k in pick_shapes(shapes, max_shapes, (t_oh, t_stop))]
+    if axes is None:
+        axes = _sequence_axes(chosen)
+    half, zlo, zhi = sequence_window(chosen)
     values = np.concatenate([np.asarray(sh.get(color_by, np.full(len(sh["r"]), np.nan)), float)
                              for sh in chosen])
-    finite = np.isfinite(values).any()
-    lo, hi = ((0.0, 1.0) if color_by == "phi" else (np.nanmin(values), np.nanmax(values))) if finite else (0, 1)
+    finite = bool(np.isfinite(values).any())
+    lims = _clim(values[np.isfinite(values)]) if finite else None
     arts = []
-    zlo, zhi = 0.0, 0.0
-    for k, sh in enumerate(chosen):
-        keep = np.asarray(sh["r"], float) <= half
-        r = np.asarray(sh["r"], float)[keep]
-        z = np.asarray(sh["z"], float)[keep]
-        offset = 2.3 * half * k
-        xs = np.concatenate([-r[::-1], r[1:]]) + offset
-        zs = np.concatenate([z[::-1], z[1:]])
-        zlo, zhi = min(zlo, zs.min()), max(zhi, zs.max())
-        if finite:
-            c = np.asarray(sh[color_by], float)[keep]
-            cs = np.concatenate([c[::-1], c[1:]])
-            pts = np.stack([xs, zs], axis=1)
-            segs = np.stack([pts[:-1], pts[1:]], axis=1)
-            lc = LineCollection(segs, cmap="viridis", linewidths=2.0)
-            lc.set_array(0.5 * (cs[:-1] + cs[1:]))
-            lc.set_clim(lo, hi)
-            ax.add_collection(lc)
-            arts.append(lc)
-        else:
-            arts.extend(ax.plot(xs, zs, "-", lw=2.0))
-        arts.append(ax.text(offset, 0.0, f"t = {sh['t']:g} s", ha="center", va="top", fontsize=8))
-    pad = 0.15 * (zhi - zlo or 1.0)
-    ax.axhline(0.0, color="0.6", lw=0.8)
-    ax.set_xlim(-1.15 * half, 2.3 * half * (len(chosen) - 1) + 1.15 * half)
-    ax.set_ylim(zlo - 2 * pad, zhi + pad)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("r (nm), shapes offset in time order")
-    ax.set_ylabel("z (nm)")
+    for ax, sh in zip(axes, chosen):
+        r, z = np.asarray(sh["r"], float), np.asarray(sh["z"], float)
+        c = np.asarray(sh[color_by], float) if finite and color_by in sh else None
+        arts.append(_profile_line(ax, r, z, c, style.CMAP, lims, 1.6))
+        ax.axhline(0.0, **style.CORTEX)
+        ax.axvline(0.0, **style.SYMMETRY_AXIS)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlim(-half, half)
+        ax.set_ylim(zlo, zhi)
+        ax.set_xlabel(style.label("r"))
+        tags = []
+        if t_oh is not None and sh["t"] == t_oh:
+            tags.append("first overhang")
+        if t_stop is not None and sh["t"] == t_stop:
+            reason = str(events.get("stop_reason") or "")
+            tags.append("pinch-off" if reason.startswith("pinch") else "stop")
+        title = f"$t$ = {sh['t']:g} s" + ("\n" + ", ".join(tags) if tags else "")
+        arts.append(ax.set_title(title, fontsize=style.NOTE_SIZE + 1))
+    axes[0].set_ylabel(style.label("z"))
     return arts
 
 
-def plot_kinetics(outdir, run=None, dpi=150) -> list[Path]:
+def shapes_figure(result, events=None) -> Figure:
+    """The figure of ``shapes.png``: the saved shapes in small panels, one colour bar.
+
+    ``result``: a kinetics run folder (or its SavedRun), a kinetics Run, or a
+    list of shapes (then ``events``, summary.json's "events", marks them).
+    """
+    d = None
+    if isinstance(result, (str, os.PathLike)):
+        result = read_run_checked(result)
+    if isinstance(result, _io.SavedRun):
+        d, shapes = as_drawable(result), load_shapes(result.path)
+    elif hasattr(result, "state"):
+        d, shapes = as_drawable(result), _shapes_of(result)
+    else:
+        shapes = _shapes_of(result)
+    if d is not None and events is None:
+        events = d.summary.get("events")
+    has_phi = any(np.isfinite(np.asarray(sh["phi"], float)).any() for sh in shapes)
+    color_by = "phi" if has_phi else "C"
+    keep = ((events or {}).get("first_overhang_t"), (events or {}).get("stop_t"))
+    axes = _sequence_axes([shapes[k] for k in pick_shapes(shapes, 8, keep)])
+    fig = axes[0].figure
+    arts = plot_shape_sequence(shapes, axes=axes, color_by=color_by, events=events)
+    mappable = next((a for a in arts if isinstance(a, LineCollection)), None)
+    note = ""
+    if mappable is not None:
+        lo, hi = mappable.get_clim()
+        fig.colorbar(mappable, ax=list(axes), aspect=10).set_label(style.label(color_by))
+        note = f", coloured by {COLOR_LABELS.get(color_by, color_by)} ({style.range_note(lo, hi)})"
+    name = d.name if d is not None and d.name else "kinetics run"
+    fig.suptitle(f"{name}: saved shapes in one window{note}", fontsize=style.TITLE_SIZE)
+    return fig
+
+
+def timecourse_figure(result) -> Figure:
+    """The figure of ``timecourse.png``: z_max, phi and C at the pole against t.
+
+    The first overhang and the end of the run (pinch-off, or a stop with its
+    reason) are marked on every panel; the title says how the run ended.
+    """
+    d = as_drawable(result)
+    ts = result.timeseries if hasattr(result, "timeseries") else None
+    if ts is None:
+        raise PlotInputError("a time course needs a kinetics run folder (timeseries.csv)")
+    t = np.asarray(ts["t"], float)
+    fig = style.new_figure(12.0, 3.8)
+    axes = fig.subplots(1, 3)
+    for ax, key in zip(axes, ("z_max", "phi_pole", "C_pole")):
+        y = np.asarray(ts[key], float)
+        ax.plot(t, y, "-", color="C0", lw=1.5)
+        ax.set_ylabel(style.label(key))
+        ax.set_xlabel(style.label("t"))
+        fin = y[np.isfinite(y)]
+        if key == "phi_pole" and fin.size:
+            lo, hi = _clim(fin)
+            pad = 0.1 * (hi - lo)
+            ax.set_ylim(max(0.0, lo - pad), min(1.0, hi + pad) if hi <= 1.0 else hi + pad)
+    ev = d.summary.get("events") or {}
+    marks = []
+    if ev.get("first_overhang_t") is not None:
+        marks.append((float(ev["first_overhang_t"]), "first overhang", style.EVENT_COLORS["first overhang"]))
+    reason = str(ev.get("stop_reason") or "")
+    if ev.get("stop_t") is not None and reason and reason != "completed":
+        kind = "pinch-off" if reason.startswith("pinch") else "stop"
+        marks.append((float(ev["stop_t"]), kind, style.EVENT_COLORS[kind]))
+    for ax in axes:
+        for tm, lab, color in marks:
+            ax.axvline(tm, color=color, ls="--", lw=1.0, label=f"{lab}, $t$ = {tm:g} s")
+    if marks:
+        axes[0].legend(loc="best", fontsize=style.NOTE_SIZE, frameon=False)
+    fig.suptitle(_title(d), fontsize=style.TITLE_SIZE + 1)
+    return fig
+
+
+def plot_kinetics(outdir, run=None, dpi=style.DPI) -> list[Path]:
     """``timecourse.png`` (z_max, phi at the pole and C at the pole against t)
     and ``shapes.png`` (the saved shapes coloured by phi) of a kinetics run."""
     outdir = Path(outdir)
     run = run if run is not None else read_run_checked(outdir)
-    ts = run.timeseries
-    t = np.asarray(ts["t"], float)
-    fig = Figure(figsize=(12, 3.6), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(1, 3)
-    axes[0].plot(t, ts["z_max"], "-")
-    axes[0].set_ylabel("z_max (nm)")
-    phi = np.asarray(ts["phi_pole"], float)
-    axes[1].plot(t, phi, "-")
-    axes[1].set_ylabel("phi at the pole")
-    axes[1].set_ylim(-0.02, 1.02)
-    axes[2].plot(t, ts["C_pole"], "-")
-    axes[2].set_ylabel("C at the pole (1/nm)")
-    ev = run.summary.get("events", {}) or {}
-    for ax in axes:
-        ax.set_xlabel("t (s)")
-        if ev.get("first_overhang_t") is not None:
-            ax.axvline(ev["first_overhang_t"], color="0.5", ls="--", lw=0.8, label="first overhang")
-    if ev.get("first_overhang_t") is not None:
-        axes[0].legend(loc="best", fontsize=8)
-    fig.suptitle(_title(run))
-    paths = [_save(fig, outdir / "timecourse.png", dpi)]
+    paths = [_save(timecourse_figure(run), outdir / "timecourse.png", dpi)]
     if (outdir / _io.RESULT_FILE).exists():
-        shapes = load_shapes(outdir)
-        fig = Figure(figsize=(12, 3), layout="constrained")
-        FigureCanvasAgg(fig)
-        ax = fig.add_subplot()
-        has_phi = any(np.isfinite(np.asarray(sh["phi"], float)).any() for sh in shapes)
-        arts = plot_shape_sequence(shapes, ax=ax, color_by="phi" if has_phi else "C")
-        mappable = next((a for a in arts if hasattr(a, "get_segments")), None)
-        if mappable is not None:
-            fig.colorbar(mappable, ax=ax).set_label(COLOR_LABELS.get("phi" if has_phi else "C", ""))
-        fig.suptitle(f"{run.name}: shapes")
-        paths.append(_save(fig, outdir / "shapes.png", dpi))
+        paths.append(_save(shapes_figure(run), outdir / "shapes.png", dpi))
     return paths
 
 
@@ -615,8 +1047,17 @@ def _sweep_axis(values: np.ndarray):
 
 
 def plot_sweep(outdir: str | os.PathLike, x: str | None = None, y: str | None = None,
-               dpi: int = 150) -> Path:
+               dpi: int = style.DPI) -> Path:
     """Draw the phase map of a sweep folder: writes and returns ``outdir/phase_map.png``.
+
+    See :func:`phase_map_figure`.
+    """
+    outdir = Path(outdir)
+    return _save(phase_map_figure(outdir, x=x, y=y), outdir / "phase_map.png", dpi)
+
+
+def phase_map_figure(outdir: str | os.PathLike, x: str | None = None, y: str | None = None) -> Figure:
+    """The phase map of a sweep folder (the figure of ``phase_map.png``).
 
     ``x`` and ``y`` are swept parameters (dotted keys, columns of sweep.csv before
     ``status``); by default the first two that take more than one value. A numeric
@@ -624,7 +1065,8 @@ def plot_sweep(outdir: str | os.PathLike, x: str | None = None, y: str | None = 
     Colour: overhang / no overhang / pinch-off (the stop reason says so) / failed.
     Second channel, written next to each marker: the time of the first overhang (s)
     in a kinetics sweep where there is one, else the neck radius (nm) where there
-    is a neck.
+    is a neck.  Axes are labelled with the parameters' symbols and units
+    (:data:`energymin.output.style.SCENE_KEYS`), the scene key beside them.
     """
 
     outdir = Path(outdir)
@@ -660,8 +1102,7 @@ def plot_sweep(outdir: str | os.PathLike, x: str | None = None, y: str | None = 
     else:
         ys, ycats, ylog = np.zeros(n), None, False
 
-    fig = Figure(figsize=(7.0, 5.5), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = style.new_figure(7.0, 5.5)
     ax = fig.add_subplot()
     outcomes = [_sweep_outcome(r) for r in rows]
     for label, color, marker in _OUTCOMES:
@@ -687,9 +1128,9 @@ def plot_sweep(outdir: str | os.PathLike, x: str | None = None, y: str | None = 
             axis.set_ticks(range(len(cats)), cats)
         elif log:
             (ax.set_xscale if axis is ax.xaxis else ax.set_yscale)("log")
-    ax.set_xlabel(x)
+    ax.set_xlabel(_key_label(x))
     if y is not None:
-        ax.set_ylabel(y)
+        ax.set_ylabel(_key_label(y))
     for setlim, cats in ((ax.set_xlim, xcats), (ax.set_ylim, ycats)):
         if cats is not None:
             setlim(-0.5, len(cats) - 0.5)
@@ -697,7 +1138,13 @@ def plot_sweep(outdir: str | os.PathLike, x: str | None = None, y: str | None = 
         ax.set_xlim(xs[0] - 1, xs[0] + 1)
     ax.margins(0.15)
     ax.grid(True, color="0.9", zorder=0)
-    second = "time to first overhang (s)" if kinetic else "neck radius (nm)"
-    ax.set_title(f"{outdir.name}: {n} points; labels: {second}", fontsize=10)
-    ax.legend(loc="best", fontsize=8)
-    return _save(fig, outdir / "phase_map.png", dpi)
+    second = "time of the first overhang" if kinetic else "neck radius"
+    ax.set_title(f"{outdir.name}: {n} points; numbers beside the markers: {second}", fontsize=style.TITLE_SIZE)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=style.NOTE_SIZE, frameon=False)
+    return fig
+
+
+def _key_label(key: str) -> str:
+    """``"$\\zeta$  [linkers.zeta]"``: the symbol and unit, and the scene key to set it."""
+    text = style.label(key)
+    return key if text == key else f"{text}   [{key}]"
