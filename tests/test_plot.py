@@ -375,3 +375,12 @@ def test_style_tables_give_symbols_and_units():
     assert style.label("linkers.zeta") == r"$\zeta$"
     assert style.label("not.a.key") == "not.a.key"
     assert style.range_note(0.7712, 0.9031) == "colour range 0.77-0.90, fitted to the data"
+
+
+def test_the_gallery_sweeps_still_load():
+    """docs/figures/gallery's sweep files (their base scenes are the examples')."""
+    from pathlib import Path
+
+    gallery = Path(__file__).resolve().parents[1] / "docs" / "figures" / "gallery"
+    assert len(load_sweep(gallery / "sweep_bud.toml").points) == 4
+    assert len(load_sweep(gallery / "sweep_kinetics.toml").points) == 4
