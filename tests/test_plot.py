@@ -299,6 +299,11 @@ def test_timecourse_marks_the_pinch_off_and_does_not_call_it_converged(runs):
     phi = np.array([row["phi_pole"] for row in run.state.rows])
     lo, hi = fig.axes[1].get_ylim()
     assert lo <= phi.min() and hi >= phi.max() and hi - lo < 0.5  # fitted, not 0-1
+    # the Run itself draws the same curves as its folder
+    again = _drawn(plot.timecourse_figure(run))
+    for a, b in zip(fig.axes, again.axes):
+        np.testing.assert_allclose(a.lines[0].get_ydata(), b.lines[0].get_ydata(), rtol=1e-9)
+    assert again.get_suptitle().startswith("pinch, ")
 
 
 def test_shapes_figure_labels_r_and_holds_each_bud(runs):

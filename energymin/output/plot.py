@@ -48,6 +48,7 @@ __all__ = [
     "PlotInputError",
     "read_run_checked",
     "as_drawable",
+    "Drawable",
     "plot_profile",
     "plot_curvature",
     "plot_shape_sequence",
@@ -183,12 +184,26 @@ def csv_error():
 # Any result -> profile columns, scene and summary
 # --------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class _Drawable:
-    """What a figure needs of a result, whatever it came as."""
+class Drawable:
+    """What a figure needs of a result, whatever it came as (:func:`as_drawable`).
 
-    profile: Mapping[str, Any]  # name -> (n,) arrays, pole first
-    scene: dict  # the scene as a dict (scene_to_dict's layout); {} if unknown
-    summary: dict  # summary.json's keys that are known; {} if none
+    Attributes
+    ----------
+    profile : dict of (n,) float arrays
+        ``s``, ``r``, ``z`` (nm), and ``psi`` (rad), ``H``, ``C`` (1/nm), ``phi``
+        where known; pole first.
+    scene : dict
+        The scene in :func:`energymin.scene.scene_to_dict`'s layout; {} if unknown.
+    summary : dict
+        The summary.json keys that are known (``converged``, ``z_max``,
+        ``overhang``, ``events`` ...); {} if none.
+    name : str
+        The scene's name, or the run folder's; "" if unknown.
+    """
+
+    profile: Mapping[str, Any]
+    scene: dict
+    summary: dict
     name: str = ""
 
 
@@ -216,7 +231,7 @@ def _equilibrium_columns(eq) -> dict:
     return cols
 
 
-def as_drawable(result) -> _Drawable:
+def as_drawable(result) -> Drawable:
     """Read what a figure needs from any result (duck typing, no import of the app).
 
     Parameters
@@ -232,10 +247,10 @@ def as_drawable(result) -> _Drawable:
 
     Returns
     -------
-    _Drawable
+    Drawable
         ``profile`` (dict of (n,) arrays), ``scene`` (dict), ``summary`` (dict).
     """
-    if isinstance(result, _Drawable):
+    if isinstance(result, Drawable):
         return result
     if isinstance(result, (str, os.PathLike)):
         result = read_run_checked(result)
@@ -264,7 +279,7 @@ def as_drawable(result) -> _Drawable:
     for key in ("s", "r", "z"):
         if key not in profile:
             raise KeyError(f"profile has no {key!r} column")
-    return _Drawable(profile=profile, scene=scene, summary=summary, name=name)
+    return Drawable(profile=profile, scene=scene, summary=summary, name=name)
 
 
 def _profile_dict(result) -> Mapping[str, Any]:
@@ -312,14 +327,14 @@ def colorbar_label(name: str, lo: float | None = None, hi: float | None = None) 
     return text
 
 
-def _profile_line(ax, r, z, c, cmap, clim, lw, offset=0.0):
+def _profile_line(ax, r, z, c, cmap, clim, lw):
     """The mirrored section as a plain line (c None) or a LineCollection coloured by c."""
     if c is None:
         x, y = _mirror(r, z)
-        (line,) = ax.plot(x + offset, y, color="C0", lw=lw * 0.75, solid_capstyle="round")
+        (line,) = ax.plot(x, y, color="C0", lw=lw * 0.75, solid_capstyle="round")
         return line
     x, y, cv = _mirror(r, z, c)
-    pts = np.column_stack([x + offset, y])
+    pts = np.column_stack([x, y])
     segs = np.stack([pts[:-1], pts[1:]], axis=1)
     lc = LineCollection(segs, cmap=cmap, linewidths=lw, capstyle="round")
     lc.set_array(0.5 * (cv[:-1] + cv[1:]))
@@ -601,7 +616,7 @@ def plot_curvature(result, ax=None, *, s_max: float | None = None) -> list:
 # --------------------------------------------------------------------------------------
 # Titles
 # --------------------------------------------------------------------------------------
-def shape_word(d: _Drawable) -> str | None:
+def shape_word(d: Drawable) -> str | None:
     """"overhang", "no overhang" or, for an overhang whose walls stay within
     STRAIGHT_TUBE of the vertical, "straight tube" (a tether is not a bud)."""
     oh = d.summary.get("overhang")
@@ -615,7 +630,7 @@ def shape_word(d: _Drawable) -> str | None:
     return "overhang"
 
 
-def outcome(d: _Drawable) -> tuple[str, str | None]:
+def outcome(d: Drawable) -> tuple[str, str | None]:
     """(short outcome, the stop reason in full or None) of a run.
 
     A kinetics run says how it ended (completed, pinch-off at t, stopped at
@@ -642,7 +657,7 @@ def outcome(d: _Drawable) -> tuple[str, str | None]:
     return "NOT converged", d.summary.get("message") or None
 
 
-def _title(d: _Drawable) -> str:
+def _title(d: Drawable) -> str:
     parts = [d.name] if d.name else []
     zmax = d.summary.get("z_max")
     if isinstance(zmax, (int, float)):
@@ -673,7 +688,7 @@ def _save(fig: Figure, path: Path, dpi: int) -> Path:
     return path
 
 
-def _color_for(d: _Drawable) -> str | None:
+def _color_for(d: Drawable) -> str | None:
     """phi when the scene models linkers, else C when it has a coat, else plain."""
     scene = d.scene
     if "linkers" in scene and _column(d.profile, "phi") is not None:
@@ -963,13 +978,22 @@ def shapes_figure(result, events=None) -> Figure:
 def timecourse_figure(result) -> Figure:
     """The figure of ``timecourse.png``: z_max, phi and C at the pole against t.
 
+    ``result``: a kinetics run folder (or its SavedRun) or a kinetics Run.
+
     The first overhang and the end of the run (pinch-off, or a stop with its
     reason) are marked on every panel; the title says how the run ended.
     """
+    if isinstance(result, (str, os.PathLike)):
+        result = read_run_checked(result)
     d = as_drawable(result)
-    ts = result.timeseries if hasattr(result, "timeseries") else None
+    rows = getattr(getattr(result, "state", None), "rows", None)
+    if rows:  # a kinetics Run: its time series as rows of dicts
+        ts = {key: np.array([np.nan if row[key] is None else row[key] for row in rows], float)
+              for key in ("t", "z_max", "phi_pole", "C_pole")}
+    else:
+        ts = getattr(result, "timeseries", None)
     if ts is None:
-        raise PlotInputError("a time course needs a kinetics run folder (timeseries.csv)")
+        raise PlotInputError("a time course needs a kinetics run: its folder (timeseries.csv) or its Run")
     t = np.asarray(ts["t"], float)
     fig = style.new_figure(12.0, 3.8)
     axes = fig.subplots(1, 3)
