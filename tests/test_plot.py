@@ -389,3 +389,18 @@ def test_the_gallery_sweeps_still_load():
     gallery = Path(__file__).resolve().parents[1] / "docs" / "figures" / "gallery"
     assert len(load_sweep(gallery / "sweep_bud.toml").points) == 4
     assert len(load_sweep(gallery / "sweep_kinetics.toml").points) == 4
+
+
+def test_a_bud_at_the_onset_of_its_overhang_is_no_tube():
+    """A sphere cut 3 degrees past its equator overhangs by 3 degrees, like the tether,
+    but is vertical only near its equator: an overhang, not a straight tube."""
+    prof = cap_profile(R=60.0, theta0=np.pi / 2 + np.radians(3.0))
+    assert not plot.is_straight_tube(prof)
+    # a 2000 nm tube of radius 100 nm with a cap, walls 2 degrees past the vertical
+    t = np.linspace(0.0, np.pi / 2, 40)
+    wall = np.linspace(0.0, 2000.0, 80)[1:]
+    r = np.concatenate([100.0 * np.sin(t), 100.0 - np.tan(np.radians(2.0)) * wall])
+    z = np.concatenate([2100.0 - 100.0 * (1 - np.cos(t)), 2000.0 - wall])
+    psi = np.concatenate([-t, np.full(wall.size, -(np.pi / 2 + np.radians(2.0)))])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))])
+    assert plot.is_straight_tube({"s": s, "r": r, "z": z, "psi": psi})

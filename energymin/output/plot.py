@@ -63,6 +63,7 @@ __all__ = [
     "zoom_radius",
     "zoom_window",
     "feature_extent",
+    "is_straight_tube",
     "COLOR_LABELS",
 ]
 
@@ -616,17 +617,37 @@ def plot_curvature(result, ax=None, *, s_max: float | None = None) -> list:
 # --------------------------------------------------------------------------------------
 # Titles
 # --------------------------------------------------------------------------------------
+def is_straight_tube(profile) -> bool:
+    """A tube, not a bud: |psi| never passes the vertical by more than
+    STRAIGHT_TUBE, and the wall within STRAIGHT_TUBE of the vertical is longer
+    than the tube is wide (a bud at the onset of its overhang is vertical only
+    over a short stretch of its equator)."""
+    profile = _profile_dict(profile)
+    psi = _column(profile, "psi")
+    if psi is None:
+        return False
+    a = np.abs(psi)
+    if not float(np.nanmax(a)) < 0.5 * np.pi + STRAIGHT_TUBE:
+        return False
+    s = np.asarray(profile["s"], float)
+    r = np.asarray(profile["r"], float)
+    vertical = np.abs(a - 0.5 * np.pi) < STRAIGHT_TUBE
+    ds = np.gradient(s)
+    length = float(np.sum(ds[vertical]))
+    return bool(vertical.any()) and length > 2.0 * float(np.median(r[vertical]))
+
+
 def shape_word(d: Drawable) -> str | None:
-    """"overhang", "no overhang" or, for an overhang whose walls stay within
-    STRAIGHT_TUBE of the vertical, "straight tube" (a tether is not a bud)."""
+    """"overhang", "no overhang" or "straight tube" (:func:`is_straight_tube`:
+    a tether whose wall passes the vertical by a hair is not a bud)."""
     oh = d.summary.get("overhang")
     if oh is None:
         return None
     if not oh:
         return "no overhang"
-    psi = _column(d.profile, "psi")
-    if psi is not None and float(np.nanmax(np.abs(psi))) < 0.5 * np.pi + STRAIGHT_TUBE:
-        return f"straight tube (max $|\\psi|$ = {np.degrees(np.nanmax(np.abs(psi))):.0f}°)"
+    if is_straight_tube(d.profile):
+        psi = np.abs(np.asarray(d.profile["psi"], float))
+        return f"straight tube (max $|\\psi|$ = {np.degrees(np.nanmax(psi)):.0f}°)"
     return "overhang"
 
 
