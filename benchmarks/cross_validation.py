@@ -85,7 +85,7 @@ def scene_of(name):
 
 
 def _max_normal_distance(ra, za, rb, zb):
-    from energymin.verify.compare import max_normal_distance
+    from energymin.verify.distance import max_normal_distance
 
     return max_normal_distance(ra, za, rb, zb)
 

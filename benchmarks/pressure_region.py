@@ -26,7 +26,7 @@ import numpy
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from energymin.verify.bvp import _Model, solve_scene  # noqa: E402
-from energymin.verify.compare import max_normal_distance  # noqa: E402
+from energymin.verify.distance import max_normal_distance  # noqa: E402
 from energymin.solvers.equilibrium import solve  # noqa: E402
 from energymin.scene import with_changes  # noqa: E402
 

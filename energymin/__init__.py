@@ -29,7 +29,7 @@ _PUBLIC = {
     "load_sweep": ("energymin.app.sweep", "load_sweep"),
     "run_sweep": ("energymin.app.sweep", "run_sweep"),
     "compare": ("energymin.verify.compare", "compare_runs"),
-    "read_profile": ("energymin.verify.compare", "read_profile"),
+    "read_profile": ("energymin.verify.profile_files", "read_profile"),
     "solve_bvp": ("energymin.verify.bvp", "solve_scene"),
     "read_run": ("energymin.output.io", "read_run"),
     "closed_forms": ("energymin.physics.closed_forms", None),

@@ -15,7 +15,7 @@ import pytest
 from energymin.physics import closed_forms
 from energymin.verify.bvp import BvpError, check_static, solve_scene
 from energymin.app.cli import main
-from energymin.verify.compare import max_normal_distance
+from energymin.verify.distance import max_normal_distance
 from energymin.solvers.equilibrium import solve
 from energymin.scene import load_scene, scene_from_dict, with_changes
 

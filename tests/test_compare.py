@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from energymin.verify import compare
+from energymin.verify import compare, conventions, distance, profile_energy, profile_files
 from energymin.app.cli import main
 from energymin.physics.model import coat_of
 from energymin.scene import load_scene, scene_from_dict, with_changes
@@ -94,7 +94,7 @@ def bleb_run(tmp_path_factory):
 # (1) a profile in another code's conventions ------------------------------------------
 def test_foreign_nondimensional_profile_matches_the_same_shape_in_nm(foreign_files):
     text, csv, scene, continuum = foreign_files
-    a = compare.read_profile(text, length_unit=R)
+    a = profile_files.read_profile(text, length_unit=R)
     assert a.r[0] == 0.0 and a.r[-1] > a.r[0]  # reversed to pole first
     assert any("reversed" in n for n in a.notes) and any("psi recomputed" in n for n in a.notes)
     assert a.phi is None and a.s[0] == 0.0 and np.all(np.diff(a.s) > 0)
@@ -118,16 +118,16 @@ def test_foreign_nondimensional_profile_matches_the_same_shape_in_nm(foreign_fil
 
 def test_header_variants_and_column_order(tmp_path, foreign_files):
     _, csv, _, _ = foreign_files
-    ref = compare.read_profile(csv)
+    ref = profile_files.read_profile(csv)
     body = np.column_stack([ref.r / R, np.zeros_like(ref.r), ref.z / R])
     # numpy.savetxt header ('# r ...'), and a headerless file named by --columns.
     np.savetxt(tmp_path / "saved.txt", body[:, [0, 2]], header="R (units of R)  Z [R]")
     np.savetxt(tmp_path / "bare.dat", body, delimiter=",")
-    for p in (compare.read_profile(tmp_path / "saved.txt", R),
-              compare.read_profile(tmp_path / "bare.dat", R, columns="r,_,z")):
-        assert compare.max_normal_distance(p.r, p.z, ref.r, ref.z) < 1e-9 * R
+    for p in (profile_files.read_profile(tmp_path / "saved.txt", R),
+              profile_files.read_profile(tmp_path / "bare.dat", R, columns="r,_,z")):
+        assert distance.max_normal_distance(p.r, p.z, ref.r, ref.z) < 1e-9 * R
     # headerless, default order r,z: the second column (zeros) is read as z
-    flat = compare.read_profile(tmp_path / "bare.dat")
+    flat = profile_files.read_profile(tmp_path / "bare.dat")
     assert np.all(flat.z == 0.0)
 
 
@@ -137,19 +137,19 @@ def test_distance_between_concentric_arcs_and_shifted_lines():
     ta = np.linspace(0, np.pi / 2, 2001)
     tb = np.linspace(0, np.pi / 2, 1503)
     sag = (r0 + dR) * (1 - np.cos(np.diff(ta[:2])[0] / 2))  # largest chord sagitta
-    d = compare.max_normal_distance(r0 * np.sin(ta), r0 * np.cos(ta), (r0 + dR) * np.sin(tb), (r0 + dR) * np.cos(tb))
+    d = distance.max_normal_distance(r0 * np.sin(ta), r0 * np.cos(ta), (r0 + dR) * np.sin(tb), (r0 + dR) * np.cos(tb))
     assert abs(d - dR) <= sag + 1e-12
     x = np.linspace(0.0, 10.0, 11)
-    assert compare.max_normal_distance(x, 0 * x, x, 0 * x + 1.0) == pytest.approx(1.0, abs=1e-14)
+    assert distance.max_normal_distance(x, 0 * x, x, 0 * x + 1.0) == pytest.approx(1.0, abs=1e-14)
     # the same line shifted along itself by 2 and up by 1: the ends are sqrt(5) apart
-    assert compare.max_normal_distance(x, 0 * x, x + 2.0, 0 * x + 1.0) == pytest.approx(np.sqrt(5.0), abs=1e-14)
+    assert distance.max_normal_distance(x, 0 * x, x + 2.0, 0 * x + 1.0) == pytest.approx(np.sqrt(5.0), abs=1e-14)
     # a tilted line shifted along its normal by 0.7, nodes at other places
     u = np.array([np.cos(0.3), np.sin(0.3)])
     nrm = np.array([-u[1], u[0]])
     ta, tb = np.linspace(0, 10, 7), np.linspace(0, 10, 23)
     pa = ta[:, None] * u
     pb = tb[:, None] * u + 0.7 * nrm
-    assert compare.max_normal_distance(pa[:, 0], pa[:, 1], pb[:, 0], pb[:, 1]) == pytest.approx(0.7, abs=1e-13)
+    assert distance.max_normal_distance(pa[:, 0], pa[:, 1], pb[:, 0], pb[:, 1]) == pytest.approx(0.7, abs=1e-13)
 
 
 def test_tree_distance_agrees_with_brute_force():
@@ -158,21 +158,21 @@ def test_tree_distance_agrees_with_brute_force():
     tb = np.concatenate([[0], np.sort(rng.random(300)) ** 3 * 5])  # graded: long and short segments
     ra, za = t * np.cos(t), t * np.sin(t)
     rb, zb = tb * np.cos(tb) + 0.01, tb * np.sin(tb) - 0.02
-    brute = compare.max_normal_distance(ra, za, rb, zb, method="brute")
-    tree = compare.max_normal_distance(ra, za, rb, zb, method="tree")
+    brute = distance.max_normal_distance(ra, za, rb, zb, method="brute")
+    tree = distance.max_normal_distance(ra, za, rb, zb, method="tree")
     assert tree == pytest.approx(brute, rel=1e-12)
 
 
 # (3) the evaluation reproduces energymin's own energy ---------------------------------
 def test_discrete_energy_reproduces_a_run(bleb_run):
     out, scene, summary = bleb_run
-    p = compare.read_profile(out)
-    e = compare.discrete_energy(scene, p.r, p.z, p.phi)
+    p = profile_files.read_profile(out)
+    e = profile_energy.discrete_energy(scene, p.r, p.z, p.phi)
     assert set(e) == set(summary["energy"])
     for k, v in summary["energy"].items():
         assert e[k] == pytest.approx(v, rel=1e-10), k
     # without the phi column the steady state phi_eq(z) is used: the run is at it
-    e_eq = compare.discrete_energy(scene, p.r, p.z)
+    e_eq = profile_energy.discrete_energy(scene, p.r, p.z)
     assert e_eq["linkers"] == pytest.approx(summary["energy"]["linkers"], rel=1e-3)
     # and the scene of the folder is found without --scene
     res = compare.compare_runs(out, out)
@@ -186,9 +186,9 @@ def test_discrete_energy_reproduces_a_kinetics_run(tmp_path):
     scene = with_changes(load_scene("examples/wt_bud/wt_bud.toml"), {"mesh.nodes": 60, "time.duration": 100.0})
     out = tmp_path / "kin"
     _, summary = run_kinetics(scene, out, progress=False)
-    p = compare.read_profile(out)
+    p = profile_files.read_profile(out)
     assert p.C is not None and p.phi is not None
-    e = compare.discrete_energy(scene, p.r, p.z, p.phi, p.C)
+    e = profile_energy.discrete_energy(scene, p.r, p.z, p.phi, p.C)
     for k, v in summary["energy"].items():
         assert e[k] == pytest.approx(v, rel=1e-10), k
 
@@ -197,9 +197,9 @@ def test_pole_constraint_is_not_energy_and_force_is():
     x = np.linspace(0, 1000, 101)
     z = 300.0 * np.exp(-(x / 200.0) ** 2)
     base = {"name": "p", "membrane": {"kappa": 370.0, "tension": 0.01, "area": 4e6}}
-    held = compare.discrete_energy({**base, "pole": {"height": 500.0}}, x, z)
-    pulled = compare.discrete_energy({**base, "force": {"value": 5.0}}, x, z)
-    free = compare.discrete_energy(base, x, z)
+    held = profile_energy.discrete_energy({**base, "pole": {"height": 500.0}}, x, z)
+    pulled = profile_energy.discrete_energy({**base, "force": {"value": 5.0}}, x, z)
+    free = profile_energy.discrete_energy(base, x, z)
     assert "pole" not in held and held == pytest.approx(free)  # the held shape stores what the free one does
     assert pulled["force"] == pytest.approx(-5.0 * z[0])
 
@@ -223,7 +223,7 @@ def test_cli_exit_codes_and_outputs(tmp_path, foreign_files, bleb_run, capsys):
     err = capsys.readouterr().err
     assert "pole_height_rel_diff" in err and "max_normal_distance_rel" in err
     # 1: a run against a copy 1% taller, energies evaluated with the folder's scene
-    p = compare.read_profile(out)
+    p = profile_files.read_profile(out)
     taller = tmp_path / "taller.csv"
     np.savetxt(taller, np.column_stack([p.r, 1.01 * p.z]), delimiter=",", header="r,z")
     assert main(["compare", str(out), str(taller), "--tolerance", "1e-3"]) == 1
@@ -253,7 +253,7 @@ def test_cli_exit_codes_and_outputs(tmp_path, foreign_files, bleb_run, capsys):
 # another code writes it; compare must refuse it, warn, or restore agreement.
 def _run_columns(bleb_run):
     out, _, _ = bleb_run
-    p = compare.read_profile(out)
+    p = profile_files.read_profile(out)
     assert p.H is not None and p.phi is not None
     return out, p
 
@@ -339,18 +339,18 @@ def test_declared_sign_flips_restore_agreement_and_are_detected(tmp_path, bleb_r
     np.savetxt(lab, np.column_stack([p.r, p.z, p.psi, -p.H, -p.C]), header="r z psi H C")
     res = compare.compare_runs(out, lab)
     assert [w for w in res["warnings"] if "--H-sign -1" in w] and len(res["warnings"]) == 1, res["warnings"]
-    fixed = compare.read_profile(lab, H_sign=-1)
+    fixed = profile_files.read_profile(lab, H_sign=-1)
     np.testing.assert_allclose(fixed.H, p.H, rtol=1e-12)
     np.testing.assert_allclose(fixed.C, p.C, rtol=1e-12)
     assert compare.compare_runs(out, fixed)["warnings"] == []
     # A C column of the other sign than the scene's coat, without an H column.
     coat = with_changes(load_scene("examples/bud/bud.toml"), {"mesh.nodes": 60})
     C = coat_of(coat).at(np.linspace(0.0, 2 * coat.curvature.area, p.r.size))
-    only_c = compare.ProfileData(s=p.s, r=p.r, z=p.z, psi=p.psi, phi=None, source="c.txt", C=-C, columns=("r", "z", "c"))
-    assert any("C column" in w and "--H-sign -1" in w for w in compare.convention_warnings(only_c, coat))
+    only_c = profile_files.ProfileData(s=p.s, r=p.r, z=p.z, psi=p.psi, phi=None, source="c.txt", C=-C, columns=("r", "z", "c"))
+    assert any("C column" in w and "--H-sign -1" in w for w in conventions.convention_warnings(only_c, coat))
     # An order declared against the data is reported with the option that fits.
     edge_first = tmp_path / "edge_first.csv"
     np.savetxt(edge_first, np.column_stack([p.r, p.z])[::-1], delimiter=",", header="r,z", comments="")
-    q = compare.read_profile(edge_first, order="pole-first")
+    q = profile_files.read_profile(edge_first, order="pole-first")
     assert any("--order edge-first" in w for w in q.warnings)
-    assert compare.read_profile(edge_first, order="edge-first").warnings == ()
+    assert profile_files.read_profile(edge_first, order="edge-first").warnings == ()

@@ -11,7 +11,7 @@ import pytest
 from energymin.physics import closed_forms
 from energymin.verify.bvp import solve_scene
 from energymin.app.cli import main
-from energymin.verify.compare import max_normal_distance
+from energymin.verify.distance import max_normal_distance
 from energymin.solvers.edge import ClampedProblem
 from energymin.solvers.equilibrium import solve
 from energymin.scene import scene_from_dict, with_changes

@@ -22,7 +22,7 @@ from autograd import grad
 from scipy.integrate import solve_bvp
 
 from energymin.verify.bvp import solve_scene
-from energymin.verify.compare import max_normal_distance
+from energymin.verify.distance import max_normal_distance
 from energymin.solvers.equilibrium import solve
 from energymin.solvers.minimizer import check_gradient
 from energymin.physics.model import build_terms

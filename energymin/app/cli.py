@@ -319,6 +319,12 @@ def _cmd_bench(args):
 def _cmd_compare(args):
     from energymin.verify.compare import cli  # lazy: each command loads only what it uses (start-up time)
 
+    for option in ("plot", "json"):
+        if getattr(args, option):
+            try:
+                check_output_file(getattr(args, option), f"--{option}", figure=option == "plot")
+            except UsageError as exc:
+                raise UsageError(f"compare: {exc}") from None
     return cli(args)
 
 

@@ -6,7 +6,7 @@ classifies the outcome (:func:`classify`):
 
 * ``"converged"``: the minimiser met its tolerance, every number is finite,
   the energy recomputed independently from the written profile
-  (:func:`energymin.verify.compare.discrete_energy`, which rebuilds the geometry
+  (:func:`energymin.verify.profile_energy.discrete_energy`, which rebuilds the geometry
   from the node coordinates) equals the reported one, the scaled gradient
   is below ``solver.gtol``, and the profile does not cross itself;
 * ``"stopped"``: the solve did not converge, or converged to a profile that
@@ -37,7 +37,7 @@ import numpy
 
 from energymin.scene import SceneError, scene_from_dict
 from energymin.solvers.equilibrium import solve
-from energymin.verify.compare import discrete_energy
+from energymin.verify.profile_energy import discrete_energy
 
 __all__ = ["Case", "cases", "GRID", "FAST", "classify", "run_case", "run_grid", "format_table"]
 
