@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy
 
 from energymin.verify import bench
+from energymin.verify.reference_problems import DEFAULT_PROBLEMS
+from energymin.verify.timing import format_header, machine_facts
 
 RESOLUTION_NODES = (50, 100, 200, 400, 800)
 SETTINGS_NODES = (100, 400)
@@ -113,8 +115,8 @@ def main(argv=None):
     set_nodes = (60,) if args.quick else SETTINGS_NODES
     repeats = 1 if args.quick else 5
     ref_nodes = 200 if args.quick else bench.DEFAULT_REFERENCE_NODES
-    facts = bench.machine_facts()
-    res = bench.run_bench(bench.DEFAULT_PROBLEMS, res_nodes, repeats, ref_nodes,
+    facts = machine_facts()
+    res = bench.run_bench(DEFAULT_PROBLEMS, res_nodes, repeats, ref_nodes,
                           settings=({}, {"solver.gtol": 1e-4}))
     settings = SETTINGS[:2] + SETTINGS[-1:] if args.quick else SETTINGS
     sets = bench.run_bench(SOLVING, set_nodes, max(1, repeats - 2), ref_nodes, settings=settings)
@@ -123,8 +125,8 @@ def main(argv=None):
     except OSError:  # pragma: no cover
         pass
     command = "python benchmarks/accuracy_study.py" + (" --quick" if args.quick else "") + f" -o {args.output}"
-    (out / "resolution.md").write_text(bench.format_header(facts, command) + "\n" + bench.format_table(res))
-    (out / "settings.md").write_text(bench.format_header(facts, command) + "\n" + bench.format_table(sets))
+    (out / "resolution.md").write_text(format_header(facts, command) + "\n" + bench.format_table(res))
+    (out / "settings.md").write_text(format_header(facts, command) + "\n" + bench.format_table(sets))
     (out / "summary.md").write_text(summary(res, sets))
     bench.plot_bench(res, out / "resolution.png")
     bench.plot_bench(sets, out / "settings.png")

@@ -13,7 +13,7 @@ bleb under "paper": that solve stops, and says why.
 import argparse
 import time
 
-from energymin.verify import bench
+from energymin.verify.reference_problems import PROBLEMS
 from energymin.solvers.equilibrium import solve
 from energymin.scene import with_changes
 
@@ -23,7 +23,7 @@ def main(argv=None):
     ap.add_argument("--nodes", default="100,400", help="comma-separated node counts")
     args = ap.parse_args(argv)
     for name in ("tether", "bleb"):
-        pb = bench.PROBLEMS[name]
+        pb = PROBLEMS[name]
         for n in (int(k) for k in args.nodes.split(",")):
             vals = {}
             for edge in ("frame", "paper"):

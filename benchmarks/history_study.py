@@ -10,7 +10,7 @@ median wall time of 5 fresh solves, iterations and evaluations.
 import statistics
 import time
 
-from energymin.verify import bench
+from energymin.verify.reference_problems import PROBLEMS
 from energymin.solvers.equilibrium import solve
 from energymin.scene import with_changes
 
@@ -21,7 +21,7 @@ def main():
     for name in ("tether", "bleb", "bud"):
         for history in (20, 40, 80):
             for nodes, gtol in ((100, 1e-4), (400, 1e-6)):
-                scene = with_changes(bench.PROBLEMS[name].scene(nodes),
+                scene = with_changes(PROBLEMS[name].scene(nodes),
                                      {"solver.gtol": gtol, "solver.history": history})
                 times = []
                 for _ in range(5):

@@ -23,7 +23,7 @@ import time
 import autograd.core as core
 from autograd import value_and_grad
 
-from energymin.verify import bench
+from energymin.verify.reference_problems import PROBLEMS
 from energymin.solvers.equilibrium import solve
 
 
@@ -63,7 +63,7 @@ def _median_time(f, repeats):
 
 
 def profile_problem(name, nodes):
-    scene = bench.PROBLEMS[name].scene(nodes)
+    scene = PROBLEMS[name].scene(nodes)
     solve(scene)  # warm up imports and caches
     wall = _median_time(lambda: solve(scene), 5)
     eq = solve(scene)

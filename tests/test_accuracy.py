@@ -8,14 +8,14 @@ import pytest
 
 from energymin.scene import accuracy
 from energymin.physics import closed_forms
-from energymin.verify import bench
+from energymin.verify.reference_problems import PROBLEMS
 from energymin.app.cli import main
 from energymin.solvers.equilibrium import solve
 from energymin.scene import with_changes
 
 
 def solved(problem, target):
-    prob = bench.PROBLEMS[problem]
+    prob = PROBLEMS[problem]
     scene = accuracy.apply(prob.scene(200), target)
     eq = solve(scene)
     assert eq.converged, eq.message

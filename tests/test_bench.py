@@ -6,7 +6,7 @@ import numpy as np
 
 import pytest
 
-from energymin.verify import bench
+from energymin.verify import bench, reference_problems, timing
 from energymin.app import cli
 
 NODES = (40, 60)
@@ -78,10 +78,10 @@ def test_reference_values_richardson_only_when_clean():
 
 
 def test_machine_facts_and_header():
-    facts = bench.machine_facts()
+    facts = timing.machine_facts()
     for key in ("cpu", "cpus (nproc)", "numpy", "scipy", "autograd", "thread pools"):
         assert facts[key]
-    text = bench.format_header(facts, "energymin bench --repeats 1")
+    text = timing.format_header(facts, "energymin bench --repeats 1")
     assert "energymin bench --repeats 1" in text and facts["numpy"] in text
 
 
@@ -101,16 +101,15 @@ def test_cli_bench_runs(tmp_path, capsys):
 
 
 def test_bench_scenes_are_the_example_scenes():
-    """bench.tether and bench.bleb restate the example scene files (the
+    """reference_problems.tether and .bleb restate the example scene files (the
     examples are not installed with the package); they must not drift."""
     from pathlib import Path
 
-    from energymin.verify import bench
     from energymin.scene import load_scene
 
     examples = Path(__file__).resolve().parents[1] / "examples"
-    assert bench.tether(200) == load_scene(examples / "tether" / "tether.toml")
-    assert bench.bleb(200) == load_scene(examples / "bleb" / "bleb.toml")
+    assert reference_problems.tether(200) == load_scene(examples / "tether" / "tether.toml")
+    assert reference_problems.bleb(200) == load_scene(examples / "bleb" / "bleb.toml")
 
 
 def test_sphere_problem_converges_second_order():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from energymin.physics import closed_forms
-from energymin.verify import bench
+from energymin.verify.reference_problems import SMALL_FORCE, small_force, tether
 from energymin.solvers.equilibrium import solve
 from energymin.solvers.minimizer import minimize
 from energymin.scene import SceneError, with_changes
@@ -19,7 +19,7 @@ NODES = 60
 
 
 def small(**changes):
-    return solve(with_changes(bench.small_force(NODES), changes))
+    return solve(with_changes(small_force(NODES), changes))
 
 
 @pytest.mark.parametrize(
@@ -35,7 +35,7 @@ def test_small_force_same_equilibrium(changes):
     assert eq.pole_height == pytest.approx(ref.pole_height, rel=1e-5)
     assert eq.energy["total"] == pytest.approx(ref.energy["total"], rel=1e-6)
     m = eq.scene.membrane
-    exact = closed_forms.point_force_height_disc(bench.SMALL_FORCE, m.kappa, m.tension, float(eq.profile.r[-1]))
+    exact = closed_forms.point_force_height_disc(SMALL_FORCE, m.kappa, m.tension, float(eq.profile.r[-1]))
     assert eq.pole_height == pytest.approx(exact, rel=1e-2)
 
 
@@ -48,7 +48,7 @@ def test_trust_krylov_counts_hessian_products():
 def test_trust_krylov_tether_force():
     """A tether held at 3000 nm: the holding force is f0 to the 60-node
     discretisation error, with either method."""
-    sc = bench.tether(NODES)
+    sc = tether(NODES)
     ref = solve(sc)
     eq = solve(with_changes(sc, {"solver.method": "trust-krylov"}))
     assert eq.converged, eq.message
@@ -59,7 +59,7 @@ def test_trust_krylov_tether_force():
 
 def test_loose_gtol_holds_pole_to_gtol():
     """Pole-height control holds the height to a relative max(1e-6, gtol)."""
-    sc = with_changes(bench.tether(NODES), {"solver.gtol": 1e-4})
+    sc = with_changes(tether(NODES), {"solver.gtol": 1e-4})
     eq = solve(sc)
     assert eq.converged, eq.message
     assert abs(eq.pole_height / sc.pole.height - 1.0) <= 1e-4
@@ -67,6 +67,6 @@ def test_loose_gtol_holds_pole_to_gtol():
 
 def test_unknown_method_rejected():
     with pytest.raises(SceneError, match="solver.method"):
-        with_changes(bench.small_force(NODES), {"solver.method": "newton"})
+        with_changes(small_force(NODES), {"solver.method": "newton"})
     with pytest.raises(ValueError, match="unknown method"):
         minimize(None, np.zeros(3), method="newton")

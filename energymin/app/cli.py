@@ -243,7 +243,7 @@ def _bench_settings(args):
     Each value is validated as the scene schema would (the message names the key).
     """
 
-    from energymin.verify.bench import tether  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.reference_problems import tether  # lazy: each command loads only what it uses (start-up time)
     from energymin.scene import SceneError, with_changes  # lazy: each command loads only what it uses (start-up time)
 
     axes = []
@@ -271,17 +271,18 @@ def _bench_settings(args):
 
 def _cmd_bench(args):
     from energymin.verify import bench  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.reference_problems import PROBLEMS  # lazy: each command loads only what it uses (start-up time)
 
     problems = [v.strip() for v in args.problems.split(",") if v.strip()]
     try:
         nodes = [int(v) for v in args.nodes.split(",") if v.strip()]
     except ValueError:
         nodes = []
-    unknown = [p for p in problems if p not in bench.PROBLEMS]
+    unknown = [p for p in problems if p not in PROBLEMS]
     if (unknown or not problems or not nodes or min(nodes) < 20 or max(nodes) > 5000
             or not 1 <= args.repeats <= 1000):
         print(
-            f"energymin: bench: --problems from {','.join(bench.PROBLEMS)} (got {args.problems!r}), "
+            f"energymin: bench: --problems from {','.join(PROBLEMS)} (got {args.problems!r}), "
             f"--nodes integers in [20, 5000] (got {args.nodes!r}), --repeats in [1, 1000] (got {args.repeats})",
             file=sys.stderr,
         )

@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 
 from energymin.physics import closed_forms
-from energymin.verify.bench import tube_radius
+from energymin.verify.reference_problems import tube_radius
 from energymin.solvers.equilibrium import solve
 from energymin.app.run import write_and_plot
 from energymin.scene import load_scene, with_changes
