@@ -1,6 +1,7 @@
 """The benchmark machinery at small node counts (no wall-clock assertions)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -83,6 +84,14 @@ def test_machine_facts_and_header():
         assert facts[key]
     text = timing.format_header(facts, "energymin bench --repeats 1")
     assert "energymin bench --repeats 1" in text and facts["numpy"] in text
+
+
+def test_machine_facts_describe_the_whole_package():
+    """The code state hashes and git-checks the whole package, not only the folder timing.py is in."""
+    import energymin
+
+    assert timing.PACKAGE_DIR == Path(energymin.__file__).resolve().parent
+    assert (timing.PACKAGE_DIR / "solvers" / "equilibrium.py").is_file()
 
 
 def test_cli_bench_rejects_bad_input(capsys):

@@ -23,6 +23,10 @@ from energymin import __version__
 
 __all__ = ["time_calls", "load_1min", "machine_facts", "format_header"]
 
+#: The energymin package folder: its sources are hashed, and its files that differ
+#: from git HEAD listed, in the machine facts.
+PACKAGE_DIR = Path(__file__).resolve().parents[1]
+
 
 def time_calls(run, repeats):
     """Call ``run()`` ``repeats`` times and time each call.
@@ -100,8 +104,7 @@ def _threadpools():
 
 def _code_state():
     """git HEAD, the package files that differ from it, and a hash of the package sources."""
-
-    pkg = Path(__file__).resolve().parent
+    pkg = PACKAGE_DIR
     digest = hashlib.sha256()
     for f in sorted(pkg.rglob("*.py")):
         digest.update(f.relative_to(pkg).as_posix().encode())
