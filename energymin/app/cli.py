@@ -330,7 +330,8 @@ def _cmd_compare(args):
 
 
 def _cmd_bvp(args):
-    from energymin.verify.bvp import EDGE_ALIASES, BvpError, BvpFailed, check_static, run_bvp  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.bvp import EDGE_ALIASES, BvpError, check_static  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.bvp_run import BvpFailed, run_bvp  # lazy: each command loads only what it uses (start-up time)
 
     scene = _load(args.scene, args.nodes)
     edge = args.edge

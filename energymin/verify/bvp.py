@@ -49,6 +49,8 @@ psi = -eps (C + m/kappa) - F eps / (4 pi kappa) with m = -g_psi/(2 pi eps)
 Pole-height control adds z(0) = h and makes F an unknown parameter.
 
 Everything is solved in scaled units (length ``ell``, energy ``kappa``).
+:mod:`energymin.verify.bvp_run` is the ``energymin bvp`` command's run: the
+energymin guess, this solve and the output folder.
 """
 
 import time
@@ -58,18 +60,14 @@ import numpy
 from scipy.integrate import solve_bvp
 from scipy.interpolate import CubicHermiteSpline
 
-from energymin import __version__
-from energymin.output import io
-from energymin.output import mesh
-from energymin.solvers.edge import EDGE_CONDITIONS  # "paper", "frame": the values of membrane.edge
-from energymin.physics.model import pressure_region
-from energymin.solvers.equilibrium import neck_radius, solve
 from energymin.physics.fields import MaterialField
+from energymin.physics.model import pressure_region
 from energymin.physics.profile import angles_from_points
-from energymin.scene import scene_to_dict
+from energymin.solvers.edge import EDGE_CONDITIONS  # "paper", "frame": the values of membrane.edge
+from energymin.solvers.equilibrium import neck_radius, solve
 
-__all__ = ["BvpError", "BvpResult", "solve_scene", "energy_quadrature", "summarize", "write_bvp_run", "run_bvp",
-           "check_static", "edge_condition", "EDGE_CONDITIONS", "EDGE_ALIASES"]
+__all__ = ["BvpError", "BvpResult", "solve_scene", "energy_quadrature", "initial_guess", "check_static",
+           "edge_condition", "with_edge", "EDGE_CONDITIONS", "EDGE_ALIASES", "POLE_OFFSET"]
 
 TWO_PI = 2.0 * numpy.pi
 #: Old spellings still accepted: "energymin" is "frame" (deprecated).
@@ -84,10 +82,6 @@ _GL_W = 0.5 * _GL_W
 
 class BvpError(ValueError):
     """A scene the boundary-value solver cannot take (exit code 2)."""
-
-
-class BvpFailed(RuntimeError):
-    """solve_bvp ended on a profile that cannot be written (exit code 1, nothing written)."""
 
 
 def check_static(scene):
@@ -293,8 +287,8 @@ def edge_condition(edge):
     return edge
 
 
-def _with_edge(scene, edge):
-    """The scene with ``membrane.edge = edge``."""
+def with_edge(scene, edge):
+    """The scene with ``membrane.edge = edge`` (the same scene when it has that edge already)."""
     if scene.membrane.edge == edge:
         return scene
     return replace(scene, membrane=replace(scene.membrane, edge=edge))
@@ -582,7 +576,7 @@ def solve_scene(scene, tol=1e-6, max_nodes=100000, eq=None, edge=None, pole_offs
     edge = edge_condition(scene.membrane.edge if edge is None else edge)
     if eq is None:
         t0 = time.perf_counter()
-        eq = solve(_with_edge(scene, edge))
+        eq = solve(with_edge(scene, edge))
         guess_time = time.perf_counter() - t0
     else:
         guess_time = eq.wall_time_s
@@ -634,107 +628,3 @@ def _result(scene, model, sol, eq, wall, guess_time):
         guess_wall_time_s=float(guess_time),
         guess=eq,
     )
-
-
-def summarize(res, n_theta=64):
-    """summary.json content of a BVP solution (the keys of `energymin run`, plus the BVP's own).
-
-    Parameters
-    ----------
-    res : BvpResult
-    n_theta : int
-        Angular resolution of the revolved mesh whose area and volume are reported.
-    """
-    revolved = mesh.revolved_area_volume(res.r, res.z, n_theta)
-    e = {k: v for k, v in res.energy.items() if not k.startswith("_")}
-    eq = res.guess
-    return {
-        "method": "bvp",
-        "converged": res.converged,
-        "message": res.message,
-        "nodes": int(res.r.size),
-        "iterations": res.iterations,
-        "wall_time_s": res.wall_time_s,
-        "guess_wall_time_s": res.guess_wall_time_s,
-        "guess_nodes": None if eq is None else eq.nodes,
-        "energy": e,
-        "pole_height": res.pole_height,
-        "z_max": res.z_max,
-        "pole_force": res.pole_force,
-        "phi_pole": None if res.phi is None else float(res.phi[0]),
-        "area": res.energy["_area"],
-        "volume": res.energy["_volume"],
-        "edge_radius": float(res.r[-1]),
-        "mesh_area": revolved.area,
-        "mesh_volume": revolved.volume,
-        "mesh_n_theta": n_theta,
-        "overhang": res.overhang,
-        "neck_radius": res.neck_radius,
-        "bvp_residual": res.residual,
-        "bvp_mesh_nodes": res.mesh_nodes,
-        "bvp_tol": None,
-        "bvp_hamiltonian_max": res.hamiltonian,
-        "bvp_edge_condition": res.model.edge,
-        "bvp_edge_tension": res.edge_tension,
-        "bvp_pole_offset_nm": res.model.eps * res.model.ell,
-        "bvp_length_unit_nm": res.model.ell,
-        "scene": scene_to_dict(res.scene),
-        "version": __version__,
-    }
-
-
-def write_bvp_run(res, outdir, tol=None, n_theta=64, overwrite=False):
-    """Write the output folder of a BVP solution atomically; return the summary.
-
-    Same layout as `energymin run`: summary.json, profile.csv (s, r, z,
-    psi, H, C, phi; one row per mesh node plus the pole), shape meshes.
-    """
-    summary = summarize(res, n_theta)
-    summary["bvp_tol"] = tol
-    phi = res.phi if res.phi is not None else numpy.full(res.r.shape, numpy.nan)
-    cols = {"s": res.s, "r": res.r, "z": res.z, "psi": res.psi, "H": res.H, "C": res.C, "phi": phi}
-    with io.atomic_output_dir(outdir, overwrite=overwrite, kind="bvp") as tmp:
-        io.write_json(tmp / io.SUMMARY_FILE, summary)
-        io.write_profile_csv(tmp / io.PROFILE_FILE, cols)
-        fields = {"H": res.H, "C": res.C}
-        if res.phi is not None:
-            fields["phi"] = res.phi
-        mesh.write_mesh_files(tmp, res.r, res.z, fields, n_theta=n_theta, stem="shape")
-    return summary
-
-
-def run_bvp(scene, outdir=None, tol=1e-6, max_nodes=100000, edge=None, progress=None,
-            overwrite=False):
-    """Energymin guess, BVP solve and (if ``outdir``) the output folder.
-
-    The energymin guess is solved with the BVP's edge condition ``edge``
-    (None: the scene's ``membrane.edge``), so that with linkers both use
-    the steady state of the same problem.
-
-    Returns
-    -------
-    res : BvpResult
-    summary : dict
-    """
-    check_static(scene)
-    edge = edge_condition(scene.membrane.edge if edge is None else edge)
-    scene = _with_edge(scene, edge)
-    say = progress or (lambda msg: None)
-    t0 = time.perf_counter()
-    eq = solve(scene, progress=progress)
-    guess_time = time.perf_counter() - t0
-    say(f"guess: energymin {eq.nodes} nodes, {'converged' if eq.converged else 'NOT converged'}, {guess_time:.2f} s"
-        + ("" if eq.converged else f" ({eq.message}); solve_bvp starts from it anyway"))
-    res = solve_scene(scene, tol=tol, max_nodes=max_nodes, eq=eq, edge=edge)
-    res.guess_wall_time_s = guess_time
-    r = numpy.asarray(res.r, dtype=float)
-    if not numpy.all(numpy.isfinite(r)) or numpy.any(r < -mesh.AXIS_RTOL * numpy.max(numpy.abs(r))):
-        raise BvpFailed(f"solve_bvp ended on a profile that crosses the axis (min r = {numpy.nanmin(r):.3g} nm), "
-                        f"not a surface: {'converged' if res.converged else 'not converged'} ({res.message}); "
-                        "nothing written")
-    if outdir is not None:
-        summary = write_bvp_run(res, outdir, tol=tol, overwrite=overwrite)
-    else:
-        summary = summarize(res)
-        summary["bvp_tol"] = tol
-    return res, summary
