@@ -243,7 +243,7 @@ def _bench_settings(args):
     Each value is validated as the scene schema would (the message names the key).
     """
 
-    from energymin.verify.bench import tether  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.reference_problems import tether  # lazy: each command loads only what it uses (start-up time)
     from energymin.scene import SceneError, with_changes  # lazy: each command loads only what it uses (start-up time)
 
     axes = []
@@ -271,17 +271,18 @@ def _bench_settings(args):
 
 def _cmd_bench(args):
     from energymin.verify import bench  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.reference_problems import PROBLEMS  # lazy: each command loads only what it uses (start-up time)
 
     problems = [v.strip() for v in args.problems.split(",") if v.strip()]
     try:
         nodes = [int(v) for v in args.nodes.split(",") if v.strip()]
     except ValueError:
         nodes = []
-    unknown = [p for p in problems if p not in bench.PROBLEMS]
+    unknown = [p for p in problems if p not in PROBLEMS]
     if (unknown or not problems or not nodes or min(nodes) < 20 or max(nodes) > 5000
             or not 1 <= args.repeats <= 1000):
         print(
-            f"energymin: bench: --problems from {','.join(bench.PROBLEMS)} (got {args.problems!r}), "
+            f"energymin: bench: --problems from {','.join(PROBLEMS)} (got {args.problems!r}), "
             f"--nodes integers in [20, 5000] (got {args.nodes!r}), --repeats in [1, 1000] (got {args.repeats})",
             file=sys.stderr,
         )
@@ -319,11 +320,18 @@ def _cmd_bench(args):
 def _cmd_compare(args):
     from energymin.verify.compare import cli  # lazy: each command loads only what it uses (start-up time)
 
+    for option in ("plot", "json"):
+        if getattr(args, option):
+            try:
+                check_output_file(getattr(args, option), f"--{option}", figure=option == "plot")
+            except UsageError as exc:
+                raise UsageError(f"compare: {exc}") from None
     return cli(args)
 
 
 def _cmd_bvp(args):
-    from energymin.verify.bvp import EDGE_ALIASES, BvpError, BvpFailed, check_static, run_bvp  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.bvp import EDGE_ALIASES, BvpError, check_static  # lazy: each command loads only what it uses (start-up time)
+    from energymin.verify.bvp_run import BvpFailed, run_bvp  # lazy: each command loads only what it uses (start-up time)
 
     scene = _load(args.scene, args.nodes)
     edge = args.edge
