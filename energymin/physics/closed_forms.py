@@ -4,7 +4,6 @@ All in the seed's convention W = kappa (H - C)^2 + lambda (no factor 1/2).
 """
 
 import numpy
-from scipy import special
 
 __all__ = [
     "tether_radius",
@@ -90,6 +89,8 @@ def point_force_profile_disc(force, kappa, tension, radius):
     z : callable
         z(r) for r in (0, R], nm; z(0) via :func:`point_force_height_disc`.
     """
+    from scipy import special  # lazy: start-up time (energymin check loads this module; scipy.special ~0.5 s)
+
     xi = bending_tension_length(kappa, tension)
     # Point force: the total vertical shear equals F.  With z = -F/(2 pi
     # lambda) [ln r + K0(r/xi)] + A + C I0(r/xi), the combination ln r + K0 is
