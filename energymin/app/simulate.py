@@ -65,6 +65,7 @@ from energymin.kinetics import lipids as ps_kinetics
 from energymin.kinetics import linkers as linker_kinetics
 from energymin.kinetics import noise as noise_model
 from energymin.scene import scene_to_dict
+from energymin.solvers import records
 
 __all__ = [
     "State", "Run", "simulate", "material_grid", "self_touching", "runaway_cause", "CHECKPOINT",
@@ -162,6 +163,47 @@ class Run:
     stop_reason: str
     ok: bool
     wall_time_s: float
+
+    def to_dict(self):
+        """The numbers of this run as plain Python values (:mod:`energymin.solvers.records`).
+
+        Returns
+        -------
+        dict
+            "ok", "stop_reason", "wall_time_s" (s), "steps" (taken),
+            "t_end" (s), "events" (the times of the first overhang, the stop
+            and a runaway, s, and the stop reason), "scene" (as
+            :func:`energymin.scene.scene_to_dict` writes it);
+            "timeseries": the columns of timeseries.csv, each a list with one
+            entry per step from step 0 (t in s, heights and radii in nm,
+            energies in pN nm); "shapes": the saved shapes, each a dict of
+            "t" (s) and the profile columns s, r, z (nm), psi (rad), H, C
+            (1/nm), phi (lists, pole first; None where phi is not modelled);
+            "final": the last equilibrium's
+            :meth:`~energymin.solvers.equilibrium.Equilibrium.to_dict`.
+        """
+        rows = self.state.rows
+        return records.plain({
+            "ok": self.ok,
+            "stop_reason": self.stop_reason,
+            "wall_time_s": self.wall_time_s,
+            "steps": self.state.step,
+            "t_end": self.state.t,
+            "events": self.state.events,
+            "scene": scene_to_dict(self.scene),
+            "timeseries": {k: [row[k] for row in rows] for k in rows[0]} if rows else {},
+            "shapes": self.state.shapes,
+            "final": self.final.to_dict(),
+        })
+
+    def to_frame(self):
+        """The time series as a pandas DataFrame: one row per step from step 0.
+
+        The columns of timeseries.csv (t in s, heights and radii in nm,
+        energies in pN nm).  Needs the pandas extra
+        (``pip install 'energymin[pandas]'``; ImportError naming it otherwise).
+        """
+        return records.data_frame(self.state.rows)
 
 
 def _coat(scene, a_material, ps):

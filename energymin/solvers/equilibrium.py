@@ -46,6 +46,8 @@ from energymin.solvers.problem import Problem
 from energymin.physics.profile import self_intersections
 from energymin.physics.terms import pressure as pressure_term
 from energymin.physics.units import KBT
+from energymin.scene import scene_to_dict
+from energymin.solvers import records
 
 __all__ = ["Equilibrium", "solve", "solve_on_grid", "stage_nodes", "PHI_TOL", "POLE_TOL"]
 
@@ -170,6 +172,71 @@ class Equilibrium:
     def edge_fraction(self):
         """Edge radius over the flat patch radius sqrt(area / pi)."""
         return _edge_fraction(self.scene, self.profile)
+
+    def to_dict(self):
+        """The numbers of this equilibrium as plain Python values (:mod:`energymin.solvers.records`).
+
+        Returns
+        -------
+        dict
+            The keys of summary.json that need no revolved mesh, with the
+            same meaning: "converged", "message", "nodes", "iterations",
+            "evaluations", "hessian_products", "scaled_gradient",
+            "wall_time_s" (s), "energy" (pN nm per term and "total"),
+            "pole_height", "z_max" (nm), "pole_force" (pN or None),
+            "phi_pole", "area" (nm^2), "volume" (nm^3), "edge_radius" (nm),
+            "overhang", "crosses_itself", "edge_fraction", "neck_radius" (nm
+            or None), "linker_iterations", "pole_iterations",
+            "edge_iterations", "stages", "scene" (as
+            :func:`energymin.scene.scene_to_dict` writes it); and "profile":
+            the columns of profile.csv, each a list of n+1 floats from the
+            pole to the edge: "s", "r", "z" (nm), "psi" (rad), "H", "C"
+            (1/nm), "phi" (None without linkers).
+        """
+        p = self.profile
+        return records.plain({
+            "converged": self.converged,
+            "message": self.message,
+            "nodes": self.nodes,
+            "iterations": self.iterations,
+            "evaluations": self.evaluations,
+            "hessian_products": self.hessian_products,
+            "scaled_gradient": self.scaled_gradient,
+            "wall_time_s": self.wall_time_s,
+            "energy": self.energy,
+            "pole_height": self.pole_height,
+            "z_max": self.z_max,
+            "pole_force": self.pole_force,
+            "phi_pole": None if self.phi is None else self.phi[0],
+            "area": p.area,
+            "volume": p.volume,
+            "edge_radius": p.r[-1],
+            "overhang": self.overhang,
+            "crosses_itself": self.crosses_itself,
+            "edge_fraction": self.edge_fraction,
+            "neck_radius": self.neck_radius,
+            "linker_iterations": self.linker_iterations,
+            "pole_iterations": self.pole_iterations,
+            "edge_iterations": self.edge_iterations,
+            "stages": self.stages,
+            "scene": scene_to_dict(self.scene),
+            "profile": {**self._profile_columns(), "phi": self.phi},
+        })
+
+    def to_frame(self):
+        """The profile as a pandas DataFrame: one row per node, pole first.
+
+        Columns s, r, z (nm), psi (rad), H, C (1/nm), phi (NaN without
+        linkers), as in profile.csv.  Needs the pandas extra
+        (``pip install 'energymin[pandas]'``; ImportError naming it otherwise).
+        """
+        return records.data_frame(self._profile_columns())
+
+    def _profile_columns(self):
+        """The columns of profile.csv, name -> (n+1,) float, pole first (phi NaN without linkers)."""
+        p = self.profile
+        phi = self.phi if self.phi is not None else numpy.full(p.r.shape, numpy.nan)
+        return {"s": p.s, "r": p.r, "z": p.z, "psi": p.psi_node, "H": p.H, "C": self.C, "phi": phi}
 
 
 def neck_radius(r, psi):

@@ -67,6 +67,7 @@ from energymin.solvers.equilibrium import neck_radius, solve
 from energymin.physics.fields import MaterialField
 from energymin.physics.profile import angles_from_points
 from energymin.scene import scene_to_dict
+from energymin.solvers import records
 
 __all__ = ["BvpError", "BvpResult", "solve_scene", "energy_quadrature", "summarize", "write_bvp_run", "run_bvp",
            "check_static", "edge_condition", "EDGE_CONDITIONS", "EDGE_ALIASES"]
@@ -488,6 +489,63 @@ class BvpResult:
         keep = numpy.concatenate([[True], numpy.hypot(numpy.diff(r), numpy.diff(z)) > 0])
         psi_seg, _ = angles_from_points(r[keep], z[keep])
         return neck_radius(r[keep], psi_seg)
+
+    def to_dict(self):
+        """The numbers of this solution as plain Python values (:mod:`energymin.solvers.records`).
+
+        Returns
+        -------
+        dict
+            "converged", "message", "nodes" (profile rows), "mesh_nodes",
+            "iterations", "wall_time_s", "guess_wall_time_s" (s), "energy"
+            (pN nm per term and "total"), "area" (nm^2), "volume" (nm^3),
+            "pole_height", "z_max", "edge_radius" (nm), "pole_force" (pN or
+            None), "phi_pole", "overhang", "neck_radius" (nm or None),
+            "residual", "hamiltonian", "edge_tension" (pN/nm),
+            "edge_condition", "scene" (as :func:`energymin.scene.scene_to_dict`
+            writes it); and "profile": the columns s, r, z (nm), psi (rad),
+            H, C (1/nm), phi (None without linkers), lists from the pole to
+            the edge, as the bvp command's profile.csv.
+        """
+        return records.plain({
+            "converged": self.converged,
+            "message": self.message,
+            "nodes": self.r.size,
+            "mesh_nodes": self.mesh_nodes,
+            "iterations": self.iterations,
+            "wall_time_s": self.wall_time_s,
+            "guess_wall_time_s": self.guess_wall_time_s,
+            "energy": {k: v for k, v in self.energy.items() if not k.startswith("_")},
+            "area": self.energy["_area"],
+            "volume": self.energy["_volume"],
+            "pole_height": self.pole_height,
+            "z_max": self.z_max,
+            "edge_radius": self.r[-1],
+            "pole_force": self.pole_force,
+            "phi_pole": None if self.phi is None else self.phi[0],
+            "overhang": self.overhang,
+            "neck_radius": self.neck_radius,
+            "residual": self.residual,
+            "hamiltonian": self.hamiltonian,
+            "edge_tension": self.edge_tension,
+            "edge_condition": self.model.edge,
+            "scene": scene_to_dict(self.scene),
+            "profile": {**self._profile_columns(), "phi": self.phi},
+        })
+
+    def to_frame(self):
+        """The profile as a pandas DataFrame: one row per mesh node plus the pole, pole first.
+
+        Columns s, r, z (nm), psi (rad), H, C (1/nm), phi (NaN without
+        linkers), as in the bvp command's profile.csv.  Needs the pandas
+        extra (``pip install 'energymin[pandas]'``; ImportError naming it otherwise).
+        """
+        return records.data_frame(self._profile_columns())
+
+    def _profile_columns(self):
+        """The columns of profile.csv, name -> (m+1,) float, pole first (phi NaN without linkers)."""
+        phi = self.phi if self.phi is not None else numpy.full(self.r.shape, numpy.nan)
+        return {"s": self.s, "r": self.r, "z": self.z, "psi": self.psi, "H": self.H, "C": self.C, "phi": phi}
 
 
 def energy_quadrature(model, sol):
