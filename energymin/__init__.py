@@ -1,37 +1,52 @@
 """energymin: axisymmetric membrane shapes by direct energy minimisation.
 
-Quick start::
+Quick start, from the repository root (docs/api.md lists every name)::
 
     import energymin
-    scene = energymin.load_scene("examples/bud/bud.toml")
-    eq = energymin.solve(scene)              # an Equilibrium: r, z, energy, converged
-    print(eq.z_max, eq.converged)
+    scene = energymin.load_scene("examples/tether/tether.toml")  # a tether held at 3 um
+    eq = energymin.solve(scene)                                  # its equilibrium
+    f0 = energymin.closed_forms.tether_force(scene.membrane.kappa, scene.membrane.tension)
+    print(eq.converged, eq.pole_force, f0)                       # converged; force, closed form (pN)
 
-The names below are loaded on first use (PEP 562), so ``import energymin`` and the
-command line start without importing scipy or matplotlib. The layers, bottom to top:
-physics, kinetics, scene, solvers, output, verify, app (docs/architecture.md).
+``eq.to_dict()`` gives its numbers as plain Python values, ``eq.to_frame()``
+its profile as a pandas table (the pandas extra).  The names are loaded on
+first use (PEP 562), so ``import energymin`` and the command line start
+without scipy or matplotlib.  The layers, bottom to top: physics, kinetics,
+scene, solvers, output, verify, app (docs/architecture.md).
 """
 
 __version__ = "0.1.0"
 
-# public name -> (module, attribute): loaded lazily, on first access (start-up time)
+# public name -> (module, attribute): loaded lazily, on first access (start-up time).
+# docs/make_api.py writes docs/api.md from this table, in this order.
 _PUBLIC = {
+    # scenes
     "load_scene": ("energymin.scene", "load_scene"),
     "scene_from_dict": ("energymin.scene", "scene_from_dict"),
+    "scene_to_dict": ("energymin.scene", "scene_to_dict"),
     "with_changes": ("energymin.scene", "with_changes"),
     "describe": ("energymin.scene", "describe"),
     "SceneError": ("energymin.scene", "SceneError"),
+    # equilibria
     "solve": ("energymin.solvers.equilibrium", "solve"),
+    "solve_bvp": ("energymin.verify.bvp", "solve_scene"),
     "check_gradient": ("energymin.solvers.minimizer", "check_gradient"),
-    "simulate": ("energymin.app.simulate", "simulate"),
+    # kinetics and sweeps
+    "simulate": ("energymin.app.scripting", "simulate"),
+    "sweep": ("energymin.app.scripting", "sweep"),
+    "load_sweep": ("energymin.app.sweep", "load_sweep"),
+    # output folders, as the command line writes and reads them
     "run_scene": ("energymin.app.run", "run_scene"),
     "run_kinetics": ("energymin.app.simulate", "run_kinetics"),
-    "load_sweep": ("energymin.app.sweep", "load_sweep"),
-    "run_sweep": ("energymin.app.sweep", "run_sweep"),
+    "read_run": ("energymin.output.io", "read_run"),
+    # comparing profiles
     "compare": ("energymin.verify.compare", "compare_runs"),
     "read_profile": ("energymin.verify.compare", "read_profile"),
-    "solve_bvp": ("energymin.verify.bvp", "solve_scene"),
-    "read_run": ("energymin.output.io", "read_run"),
+    # results (each with to_dict() and to_frame())
+    "Equilibrium": ("energymin.solvers.equilibrium", "Equilibrium"),
+    "Run": ("energymin.app.simulate", "Run"),
+    "BvpResult": ("energymin.verify.bvp", "BvpResult"),
+    # closed forms of the model (a module)
     "closed_forms": ("energymin.physics.closed_forms", None),
 }
 
