@@ -239,3 +239,19 @@ def test_sweep_from_a_file_or_a_sweep(tmp_path):
     with pytest.raises(energymin.SceneError, match="sweep file not found"):
         energymin.sweep(tmp_path / "missing.toml", tmp_path / "x")
     assert not (tmp_path / "x").exists()
+
+
+def test_docs_api_md_is_what_make_api_writes_now():
+    make_api = load_script(ROOT / "docs" / "make_api.py", name="make_api")
+    current = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
+    assert current == make_api.render(), "docs/api.md is out of date: run python docs/make_api.py"
+    for name in energymin.__all__[1:]:
+        assert f"### `energymin.{name}`" in current
+
+
+def test_make_api_refuses_a_public_name_in_no_group(monkeypatch):
+    make_api = load_script(ROOT / "docs" / "make_api.py", name="make_api_groups")
+    groups = tuple((h, tuple(n for n in names if n != "sweep")) for h, names in make_api.GROUPS)
+    monkeypatch.setattr(make_api, "GROUPS", groups)
+    with pytest.raises(ValueError, match="not in a group: sweep"):
+        make_api.render()
