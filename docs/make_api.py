@@ -1,24 +1,37 @@
-"""Write docs/api.md, the public API of energymin, from the docstrings.
+"""Write docs/api.md, the public API of energymin, and the module table of
+docs/architecture.md, from the docstrings.
 
-    python docs/make_api.py           # rewrite docs/api.md
-    python docs/make_api.py --check   # exit 1 when docs/api.md is not what this writes
+    python docs/make_api.py           # rewrite both
+    python docs/make_api.py --check   # exit 1 when either is not what this writes
 
-Every name of ``energymin.__all__`` (the public face, energymin/__init__.py)
-is listed under one of :data:`GROUPS`, with its signature, where it is
-defined and its docstring as written; a class also gets its public methods
-and properties, a module its own ``__all__``.  tests/test_api.py checks that
-docs/api.md is what this script writes now, so a changed docstring or a new
-public name means running it again.  It imports the package from the
-repository it lives in, whatever the current folder.
+docs/api.md: every name of ``energymin.__all__`` (the public face,
+energymin/__init__.py) under one of :data:`GROUPS`, with its signature,
+where it is defined and its docstring as written; a class also gets its
+public methods and properties, a module its own ``__all__``.
+
+docs/architecture.md: between its two ``modules`` markers, one row per
+module of the package, layer by layer (the order of ``LAYERS`` in
+tests/test_layers.py), with the first paragraph of the module's docstring.
+The rest of that page is written by hand.
+
+tests/test_api.py checks that both are what this script writes now, so a
+changed docstring, a new module or a new public name means running it
+again.  It imports the package from the repository it lives in, whatever
+the current folder.
 """
 
 import argparse
+import ast
 import inspect
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 API_MD = ROOT / "docs" / "api.md"
+ARCHITECTURE_MD = ROOT / "docs" / "architecture.md"
+LAYERS_TEST = ROOT / "tests" / "test_layers.py"
+MODULES_BEGIN = "<!-- modules: written by docs/make_api.py from the module docstrings -->"
+MODULES_END = "<!-- end of modules -->"
 
 #: Section heading -> the public names it holds, in the order shown.
 GROUPS = (
@@ -154,19 +167,61 @@ def _anchor(name):
     return "".join(c for c in f"energymin.{name}".lower() if c.isalnum() or c in "-_")
 
 
+def _layers():
+    """The layer folders bottom to top: ``LAYERS`` of tests/test_layers.py."""
+    for node in ast.parse(LAYERS_TEST.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and any(getattr(n, "id", None) == "LAYERS" for n in node.targets):
+            return ast.literal_eval(node.value)
+    raise ValueError(f"{LAYERS_TEST}: no LAYERS tuple")
+
+
+def module_table():
+    """The module rows of docs/architecture.md: layer, module, its docstring's first paragraph."""
+    package = ROOT / "energymin"
+    order = {name: k for k, name in enumerate(_layers())}
+    rows = []
+    for path in package.rglob("*.py"):
+        rel = path.relative_to(package)
+        layer = rel.parts[0] if len(rel.parts) > 1 else "top"
+        doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or "*(no docstring)*"
+        first = " ".join(doc.split("\n\n")[0].split()).replace("|", "\\|")
+        rows.append((order.get(layer, len(order)), layer, rel.as_posix(), first))
+    lines = ["| layer | module | what it is |", "|---|---|---|"]
+    lines += [f"| {layer} | `{module}` | {first} |" for _, layer, module, first in sorted(rows)]
+    return "\n".join(lines)
+
+
+def render_architecture():
+    """The text of docs/architecture.md with its module table as the package is now.
+
+    Raises
+    ------
+    ValueError
+        The page lacks the two ``modules`` markers.
+    """
+    text = ARCHITECTURE_MD.read_text(encoding="utf-8")
+    if text.count(MODULES_BEGIN) != 1 or text.count(MODULES_END) != 1:
+        raise ValueError(f"{ARCHITECTURE_MD}: needs one line {MODULES_BEGIN} and one {MODULES_END}")
+    head, rest = text.split(MODULES_BEGIN)
+    _, tail = rest.split(MODULES_END)
+    return f"{head}{MODULES_BEGIN}\n{module_table()}\n{MODULES_END}{tail}"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--check", action="store_true", help="exit 1 when docs/api.md is not current")
+    ap.add_argument("--check", action="store_true", help="exit 1 when a page is not current")
     args = ap.parse_args(argv)
-    text = render()
+    pages = ((API_MD, render()), (ARCHITECTURE_MD, render_architecture()))
     if args.check:
-        current = API_MD.read_text(encoding="utf-8") if API_MD.is_file() else ""
-        if current != text:
-            print(f"{API_MD} is out of date: run python docs/make_api.py", file=sys.stderr)
+        stale = [str(path) for path, text in pages
+                 if (path.read_text(encoding="utf-8") if path.is_file() else "") != text]
+        if stale:
+            print(f"out of date: {', '.join(stale)}: run python docs/make_api.py", file=sys.stderr)
             return 1
         return 0
-    API_MD.write_text(text, encoding="utf-8")
-    print(f"wrote {API_MD}")
+    for path, text in pages:
+        path.write_text(text, encoding="utf-8")
+        print(f"wrote {path}")
     return 0
 
 

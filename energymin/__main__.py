@@ -1,3 +1,5 @@
+"""``python -m energymin``: the command line, :func:`energymin.app.cli.main`."""
+
 from energymin.app.cli import main
 import sys
 

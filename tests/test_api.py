@@ -249,6 +249,14 @@ def test_docs_api_md_is_what_make_api_writes_now():
         assert f"### `energymin.{name}`" in current
 
 
+def test_docs_architecture_md_names_every_module_as_make_api_writes_it():
+    make_api = load_script(ROOT / "docs" / "make_api.py", name="make_api_modules")
+    current = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    assert current == make_api.render_architecture(), "docs/architecture.md is out of date: run python docs/make_api.py"
+    for path in (ROOT / "energymin").rglob("*.py"):
+        assert f"`{path.relative_to(ROOT / 'energymin').as_posix()}`" in current
+
+
 def test_make_api_refuses_a_public_name_in_no_group(monkeypatch):
     make_api = load_script(ROOT / "docs" / "make_api.py", name="make_api_groups")
     groups = tuple((h, tuple(n for n in names if n != "sweep")) for h, names in make_api.GROUPS)
