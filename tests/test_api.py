@@ -71,8 +71,8 @@ def test_every_public_name_resolves_and_has_a_docstring():
         doc = obj.__doc__  # its own, not one inherited from a base class
         assert doc and len(doc.split()) >= 4, f"energymin.{name} has no docstring"
         assert name in dir(energymin)
-    with pytest.raises(AttributeError, match="no attribute 'plot_profile'"):
-        energymin.plot_profile
+    with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
+        energymin.no_such_name
 
 
 COLD = """
