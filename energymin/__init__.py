@@ -31,7 +31,7 @@ _PUBLIC = {
     "compare": ("energymin.verify.compare", "compare_runs"),
     "read_profile": ("energymin.verify.compare", "read_profile"),
     "solve_bvp": ("energymin.verify.bvp", "solve_scene"),
-    "read_run": ("energymin.output.io", "read_run"),
+    "read_run": ("energymin.output.runs", "read_run"),
     "closed_forms": ("energymin.physics.closed_forms", None),
 }
 

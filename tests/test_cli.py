@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin.output import io
+from energymin.output import formats
 from energymin.app.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -51,7 +51,7 @@ def test_run_writes_the_output_folder(tmp_path, capsys):
     assert summary["energy"]["total"] == pytest.approx(-0.5 * work, rel=1e-4)
     assert summary["pole_force"] is None
     # The profile table: one row per node, pole to edge, the pole on the axis.
-    prof = io.read_profile(out / "profile.csv")
+    prof = formats.read_profile(out / "profile.csv")
     assert prof["r"].size == 60 and prof["r"][0] == 0.0 and prof["z"][-1] == 0.0
     assert prof["z"][0] == pytest.approx(summary["pole_height"])
     assert numpy.all(numpy.isnan(prof["phi"]))

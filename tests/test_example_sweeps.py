@@ -17,7 +17,7 @@ import tomllib
 
 import pytest
 
-from energymin.output import io
+from energymin.output import formats
 from energymin.scene import scene_to_dict
 from energymin.app.sweep import load_sweep, run_sweep, sweep_from_dict
 
@@ -50,7 +50,7 @@ def tiny(name, grid, tmp_path):
     sweep = sweep_from_dict(d, source=name, base_dir=SWEEPS)
     out = tmp_path / "sweep"
     run_sweep(sweep, out, workers=1, progress=False)
-    table = io.read_csv_table(out / "sweep.csv")
+    table = formats.read_csv_table(out / "sweep.csv")
     assert list(table["status"]) == ["done"] * len(sweep.points)
     return table
 

@@ -12,7 +12,7 @@ import numpy
 import pytest
 
 from energymin.solvers.equilibrium import solve
-from energymin.output.io import read_csv_table
+from energymin.output.formats import read_csv_table
 from energymin.physics.model import coat_of
 from energymin.scene import with_changes
 from energymin.app.simulate import simulate

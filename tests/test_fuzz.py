@@ -475,7 +475,7 @@ def _copy_world(world, cwd):
 # --- corrupted output folders ----------------------------------------------------
 
 #: A corrupted checkpoint given to --resume is the reliability branch's (checkpoint
-#: validation, energymin.app.simulate.checkpoint_problem): exit 2, the partial run kept.
+#: validation, energymin.output.checkpoint.checkpoint_problem): exit 2, the partial run kept.
 CHECKPOINT_CASES = True
 CORRUPTIBLE = ["run_out/summary.json", "run_out/profile.csv", "kin_out/summary.json", "kin_out/profile.csv",
                "kin_out/timeseries.csv", "kin_out/result.npz", "sweep_out/sweep.csv"] + (

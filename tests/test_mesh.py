@@ -1,4 +1,5 @@
-"""Physics checks of the revolved trimesh mesh (energymin.output.mesh)."""
+"""Physics checks of the revolved trimesh mesh (energymin.output.mesh) and its files
+(energymin.output.mesh_files)."""
 
 from pathlib import Path
 
@@ -12,11 +13,8 @@ from energymin.output.mesh import (
     polyline_area_volume,
     revolve,
     revolved_area_volume,
-    write_glb,
-    write_mesh_files,
-    write_ply,
-    write_vtk,
 )
+from energymin.output.mesh_files import write_glb, write_mesh_files, write_ply, write_vtk
 
 R = 100.0  # nm
 

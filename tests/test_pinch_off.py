@@ -13,7 +13,8 @@ import json
 import numpy
 import pytest
 
-from energymin.output import io
+from energymin.output import formats
+from energymin.output.names import PROFILE_FILE, SUMMARY_FILE
 from energymin.app.cli import main
 
 SCENE = """
@@ -41,7 +42,7 @@ def run(tmp_path, pinch_radius):
     scene.write_text(SCENE + f"pinch_radius = {pinch_radius!r}\n")
     out = tmp_path / f"out_{pinch_radius:g}"
     code = main(["run", str(scene), "-o", str(out), "--quiet"])
-    summary = json.loads((out / io.SUMMARY_FILE).read_text())
+    summary = json.loads((out / SUMMARY_FILE).read_text())
     return code, summary, out
 
 
@@ -60,12 +61,12 @@ def test_a_neck_narrower_than_the_pinch_radius_ends_the_run(tmp_path):
     assert ev["stop_t"] == 25.0 and summary["kinetics"]["steps"] == 1  # the first of 4 steps
     assert ev["first_overhang_t"] is not None and ev["first_overhang_t"] <= ev["stop_t"]
     # the neck, measured here from the written profile, is below the radius
-    prof = io.read_profile(out / io.PROFILE_FILE)
+    prof = formats.read_profile(out / PROFILE_FILE)
     neck = neck_from_profile(prof["r"])
     assert neck < 100.0
     assert summary["neck_radius"] == pytest.approx(neck, rel=0.05)
     # the run stopped: no rows after the stop
-    ts = io.read_csv_table(out / "timeseries.csv")
+    ts = formats.read_csv_table(out / "timeseries.csv")
     assert list(ts["t"]) == [0.0, 25.0]
 
 

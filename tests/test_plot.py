@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 from matplotlib.collections import LineCollection
 
-from energymin.output import io
+from energymin.output import folders, formats
+from energymin.output.names import MARKER_FILE
 from energymin.output import plot
 
 
@@ -25,8 +26,8 @@ def cap_profile(R=60.0, theta0=2.0, r_edge=2000.0, n_cap=80, n_flat=60):
 
 
 def make_run(outdir, profile, scene):
-    with io.atomic_output_dir(outdir) as tmp:
-        io.write_json(
+    with folders.atomic_output_dir(outdir) as tmp:
+        formats.write_json(
             tmp / "summary.json",
             {
                 "converged": True,
@@ -37,7 +38,7 @@ def make_run(outdir, profile, scene):
                 "scene": scene,
             },
         )
-        io.write_profile_csv(tmp / "profile.csv", profile)
+        formats.write_profile_csv(tmp / "profile.csv", profile)
     return outdir
 
 
@@ -68,7 +69,7 @@ def test_plot_run_writes_pngs(tmp_path):
     # the small cap on a big patch gets a zoom panel: the figure is wide
     img = mpimg.imread(out / "profile.png")
     assert img.shape[1] > 1.5 * img.shape[0]
-    assert not [p for p in out.iterdir() if p.name.startswith(".") and p.name != io.MARKER_FILE]  # no temp files
+    assert not [p for p in out.iterdir() if p.name.startswith(".") and p.name != MARKER_FILE]  # no temp files
 
 
 def test_plot_run_without_linkers_or_zoom(tmp_path):
@@ -76,7 +77,7 @@ def test_plot_run_without_linkers_or_zoom(tmp_path):
     prof["phi"] = np.full_like(prof["s"], np.nan)
     scene = {k: v for k, v in SCENE.items() if k != "linkers"}
     out = make_run(tmp_path / "run2", prof, scene)
-    assert plot.zoom_radius(io.read_profile(out / "profile.csv")) is None
+    assert plot.zoom_radius(formats.read_profile(out / "profile.csv")) is None
     for p in plot.plot_run(out):
         _check_png(p)
 

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin.output import io
+from energymin.output import folders, formats
+from energymin.output.names import MARKER_FILE
 from energymin.app.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -84,15 +85,15 @@ def test_current_folder_is_refused_even_when_empty_or_energymin(tmp_path, monkey
     run = tmp_path / "run"
     assert main(["run", str(scene), "-o", str(run), "--quiet"]) == 0
     monkeypatch.chdir(run)
-    with pytest.raises(io.OutputError, match="current folder"):
-        io.check_output_dir(".", overwrite=True)
-    with pytest.raises(io.OutputError, match="contains the current folder"):
-        io.check_output_dir(tmp_path, overwrite=True)
+    with pytest.raises(folders.OutputError, match="current folder"):
+        folders.check_output_dir(".", overwrite=True)
+    with pytest.raises(folders.OutputError, match="contains the current folder"):
+        folders.check_output_dir(tmp_path, overwrite=True)
     empty = tmp_path / "empty"
     empty.mkdir()
     monkeypatch.chdir(empty)
-    with pytest.raises(io.OutputError, match="current folder"):
-        io.check_output_dir(".")
+    with pytest.raises(folders.OutputError, match="current folder"):
+        folders.check_output_dir(".")
 
 
 def test_a_file_and_a_symlink_are_refused(tmp_path, capsys):
@@ -114,7 +115,7 @@ def test_overwrite_needs_the_flag_and_an_energymin_folder(tmp_path, capsys):
     scene = _scene(tmp_path)
     out = tmp_path / "out"
     assert main(["run", str(scene), "-o", str(out), "--quiet"]) == 0
-    assert io.folder_info(out)["kind"] == "run"
+    assert folders.folder_info(out)["kind"] == "run"
     first = _tree(out)
     # again without the flag: refused before solving, the run untouched
     assert main(["run", str(scene), "-o", str(out), "--quiet", "--nodes", "24"]) == 2
@@ -145,16 +146,16 @@ def test_empty_folder_is_used_and_earlier_releases_folders_are_recognised(tmp_pa
     for name in ("summary.json", "profile.csv", "shape.ply"):
         (legacy / name).write_bytes((empty / name).read_bytes())
     (legacy / "profile.png").write_bytes(b"png")  # energymin plot's figure
-    assert io.folder_info(legacy)["kind"] == "run"
+    assert folders.folder_info(legacy)["kind"] == "run"
     assert main(["run", str(scene), "-o", str(legacy), "--quiet", "--overwrite"]) == 0
     assert sorted(p.name for p in legacy.iterdir()) == sorted(p.name for p in empty.iterdir())
     # without the keys it is somebody else's summary.json
     other = tmp_path / "other"
     other.mkdir()
     (other / "summary.json").write_text(json.dumps({k: v for k, v in summary.items() if k != "version"}))
-    assert io.folder_info(other) is None
-    with pytest.raises(io.OutputError, match="not an energymin output"):
-        io.check_output_dir(other, overwrite=True)
+    assert folders.folder_info(other) is None
+    with pytest.raises(folders.OutputError, match="not an energymin output"):
+        folders.check_output_dir(other, overwrite=True)
 
 
 def test_the_writer_refuses_a_users_folder_whatever_its_caller_says(tmp_path):
@@ -162,16 +163,16 @@ def test_the_writer_refuses_a_users_folder_whatever_its_caller_says(tmp_path):
     user.mkdir()
     (user / "thesis.tex").write_text("years of work")
     before = _tree(tmp_path)
-    with pytest.raises(io.OutputError, match="thesis.tex"):
-        with io.atomic_output_dir(user, overwrite=True) as tmp:
+    with pytest.raises(folders.OutputError, match="thesis.tex"):
+        with folders.atomic_output_dir(user, overwrite=True) as tmp:
             (tmp / "summary.json").write_text("{}")
     assert _tree(tmp_path) == before
     # and a sweep folder is not a run's to replace
     sweep = tmp_path / "sweep"
     sweep.mkdir()
     (sweep / "sweep.csv").write_text("status,folder\n")
-    with pytest.raises(io.OutputError, match="sweep folder"):
-        io.check_output_dir(sweep, overwrite=True, kind="run")
+    with pytest.raises(folders.OutputError, match="sweep folder"):
+        folders.check_output_dir(sweep, overwrite=True, kind="run")
 
 
 # ------------------------------------------------------------- checkpoints and resume
@@ -203,7 +204,8 @@ class Crash(Exception):
 def _partial_run(tmp_path, text=KINETICS, crash_at=3):
     """A kinetics run 'killed' after step ``crash_at``: OUT.partial holds its checkpoint."""
     from energymin.scene import load_scene
-    from energymin.app.simulate import simulate, work_folder
+    from energymin.app.simulate import simulate
+    from energymin.output.checkpoint import work_folder
 
     scene_file = _scene(tmp_path, text, "k.toml")
     out = tmp_path / "out"
@@ -276,7 +278,7 @@ def test_a_rerun_beside_a_partial_run_needs_resume_or_overwrite(tmp_path, capsys
     # --overwrite discards it explicitly and starts again from t = 0
     assert main(["run", str(scene_file), "-o", str(out), "--quiet", "--overwrite"]) == 0
     assert not work.exists()
-    ts = io.read_csv_table(out / "timeseries.csv")
+    ts = formats.read_csv_table(out / "timeseries.csv")
     assert list(ts["step"]) == list(range(7))
     # --resume beside the finished run of the same scene: nothing to do, exit 0, untouched
     done = _tree(out)
@@ -289,8 +291,8 @@ def test_resume_continues_the_same_scene_exactly(tmp_path):
     scene_file, out, work = _partial_run(tmp_path)
     assert main(["run", str(scene_file), "-o", str(out), "--quiet", "--resume"]) == 0
     assert main(["run", str(scene_file), "-o", str(tmp_path / "ref"), "--quiet"]) == 0
-    a = io.read_csv_table(tmp_path / "ref" / "timeseries.csv")
-    b = io.read_csv_table(out / "timeseries.csv")
+    a = formats.read_csv_table(tmp_path / "ref" / "timeseries.csv")
+    b = formats.read_csv_table(out / "timeseries.csv")
     for col in ("t", "pole_height", "z_max", "phi_pole", "energy"):
         assert numpy.array_equal(a[col], b[col]), col
     assert not work.exists()
@@ -359,8 +361,8 @@ def test_a_folder_locked_by_another_process_exits_2_naming_it(tmp_path, capsys):
     scene = _scene(tmp_path)
     out = tmp_path / "out"
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time\nfrom energymin.output import io\n"
-         f"with io.output_lock({str(out)!r}):\n    print('locked', flush=True)\n    time.sleep(60)\n"],
+        [sys.executable, "-c", "import sys, time\nfrom energymin.output import folders\n"
+         f"with folders.output_lock({str(out)!r}):\n    print('locked', flush=True)\n    time.sleep(60)\n"],
         env=_env(), stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "locked"
@@ -391,7 +393,7 @@ def test_staging_folders_of_dead_writers_are_removed_live_ones_kept(tmp_path):
     for folder, pid in ((gone, dead.pid), (live, os.getpid())):
         folder.mkdir()
         (folder / "summary.json").write_text("{}")
-        io.write_json(folder / io.MARKER_FILE, {"energymin": "0.1.0", "kind": "run",
+        formats.write_json(folder / MARKER_FILE, {"energymin": "0.1.0", "kind": "run",
                                                 "writer": {"pid": pid, "host": os.uname().nodename}})
     empty.mkdir()
     other = tmp_path / ".elsewhere.tmp-0000dead"  # another folder's: not this writer's business
@@ -417,11 +419,11 @@ def test_kill_9_of_a_static_run_at_a_random_point_then_rerun(tmp_path):
     proc.wait()
     print(f"killed after {delay:.2f} s of {total:.2f} s")
     # a finished folder or none; never a half-written one
-    assert not out.exists() or io.folder_info(out)["marker"]["state"] == "complete"
+    assert not out.exists() or folders.folder_info(out)["marker"]["state"] == "complete"
     res = subprocess.run(_cli("run", scene, "-o", out, "--quiet", "--overwrite"), env=_env(),
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
-    a, b = io.read_profile(tmp_path / "ref" / "profile.csv"), io.read_profile(out / "profile.csv")
+    a, b = formats.read_profile(tmp_path / "ref" / "profile.csv"), formats.read_profile(out / "profile.csv")
     for col in ("s", "r", "z", "psi"):
         numpy.testing.assert_allclose(b[col], a[col], rtol=1e-12, atol=1e-9, err_msg=col)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "ref", "scene.toml"]
@@ -535,14 +537,14 @@ def test_kill_9_of_a_sweep_leaves_no_worker_and_resume_gives_the_same_table(tmp_
     assert list(out.glob("*.partial"))  # killed mid-point: checkpoints to resume from
     # resumed: the same table and the same time series as the uninterrupted sweep
     assert main(["sweep", str(sweep), "-o", str(out), "--workers", "2", "--quiet"]) == 0
-    _same_tables(io.read_csv_table(ref / "sweep.csv"), io.read_csv_table(out / "sweep.csv"))
-    for folder in io.read_csv_table(ref / "sweep.csv")["folder"]:
-        a = io.read_csv_table(ref / folder / "timeseries.csv")
-        b = io.read_csv_table(out / folder / "timeseries.csv")
+    _same_tables(formats.read_csv_table(ref / "sweep.csv"), formats.read_csv_table(out / "sweep.csv"))
+    for folder in formats.read_csv_table(ref / "sweep.csv")["folder"]:
+        a = formats.read_csv_table(ref / folder / "timeseries.csv")
+        b = formats.read_csv_table(out / folder / "timeseries.csv")
         for col in ("t", "pole_height", "phi_pole", "energy"):
             numpy.testing.assert_allclose(b[col], a[col], rtol=1e-9, err_msg=f"{folder} {col}")
     left = sorted(p.name for p in out.iterdir())
-    assert left == sorted([".energymin", "sweep.csv", *io.read_csv_table(ref / "sweep.csv")["folder"]]), left
+    assert left == sorted([".energymin", "sweep.csv", *formats.read_csv_table(ref / "sweep.csv")["folder"]]), left
 
 
 SWEEP_STATIC = """
@@ -576,7 +578,7 @@ def test_sweep_resume_recomputes_points_of_an_older_base_scene(tmp_path, capsys)
     assert main(["sweep", str(sweep), "-o", str(out), "--workers", "1"]) == 0
     err = capsys.readouterr().err
     assert "2 point(s) recomputed" in err and "mesh.nodes: 30 -> 32" in err
-    for p in io.read_csv_table(out / "sweep.csv")["folder"]:
+    for p in formats.read_csv_table(out / "sweep.csv")["folder"]:
         assert json.loads((out / p / "summary.json").read_text())["nodes"] == 32
 
 
@@ -602,7 +604,8 @@ def test_sweep_folder_rules(tmp_path, capsys):
 def test_sweep_resume_discards_a_checkpoint_of_another_scene(tmp_path, capsys):
     """A kinetics point's OUT.partial from other point values is not continued."""
     from energymin.scene import with_changes
-    from energymin.app.simulate import simulate, work_folder
+    from energymin.app.simulate import simulate
+    from energymin.output.checkpoint import work_folder
     from energymin.app.sweep import load_sweep
 
     text = SWEEP_KINETICS.replace("duration = 100.0", "duration = 8.0").replace(
@@ -611,7 +614,7 @@ def test_sweep_resume_discards_a_checkpoint_of_another_scene(tmp_path, capsys):
     (point,) = load_sweep(sweep_file).points
     out = tmp_path / "out"
     out.mkdir()
-    io.mark_folder(out, "sweep")  # as a killed sweep of this release leaves it
+    folders.mark_folder(out, "sweep")  # as a killed sweep of this release leaves it
     work = work_folder(out / point.folder)
 
     def crash(state, row):
@@ -640,7 +643,7 @@ def test_a_kill_while_replacing_leaves_the_old_run_aside_and_the_next_write_clea
     assert main(["run", str(scene), "-o", str(out), "--quiet"]) == 0
     # energymin's files of the old run are gone; the file it did not write is kept (and the
     # marker, which says whose folder this was)
-    assert sorted(os.listdir(old)) == [io.MARKER_FILE, "mine.txt"]
+    assert sorted(os.listdir(old)) == [MARKER_FILE, "mine.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == [".out.old-0123abcd", "out", "scene.toml"]
     # without the user's file the next write removes it altogether
     (old / "mine.txt").unlink()

@@ -11,9 +11,10 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin.output import io
+from energymin.output import formats
 from energymin.scene import scene_from_dict, with_changes
-from energymin.app.simulate import CHECKPOINT, run_kinetics, self_touching, simulate
+from energymin.app.simulate import run_kinetics, self_touching, simulate
+from energymin.output.names import CHECKPOINT_FILE as CHECKPOINT
 
 BASE = {
     "name": "kinetics",
@@ -51,7 +52,7 @@ checkpoint_every = 2
 def test_time_series_is_physical(tmp_path):
     scene = scene_from_dict(BASE)
     run, summary = run_kinetics(scene, tmp_path / "out", progress=False)
-    ts = io.read_csv_table(tmp_path / "out" / "timeseries.csv")
+    ts = formats.read_csv_table(tmp_path / "out" / "timeseries.csv")
     assert list(ts["step"]) == list(range(9))
     assert numpy.allclose(ts["t"], 2.0 * numpy.arange(9))
     assert numpy.all(ts["converged"])
@@ -118,8 +119,8 @@ def test_resume_after_sigkill_equals_uninterrupted(tmp_path):
     assert at_step <= killed_at < 20
     res = subprocess.run(cmd + ["-o", str(out), "--resume"], env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
-    a = io.read_csv_table(tmp_path / "ref" / "timeseries.csv")
-    b = io.read_csv_table(out / "timeseries.csv")
+    a = formats.read_csv_table(tmp_path / "ref" / "timeseries.csv")
+    b = formats.read_csv_table(out / "timeseries.csv")
     assert list(a["step"]) == list(b["step"]) == list(range(21))
     for col in ("t", "pole_height", "z_max", "phi_pole", "energy"):
         numpy.testing.assert_allclose(b[col], a[col], rtol=1e-9, err_msg=col)
@@ -239,7 +240,7 @@ def test_runaway_above_the_barrier_stops_with_its_cause(tmp_path):
     assert ev["runaway_t"] is not None and ev["runaway_t"] == ev["stop_t"] < 600.0
     assert ev["stop_reason"] == ev["runaway"] and ev["runaway"].startswith("runaway: the 12 pN force")
     assert summary["converged"] is False
-    ts = io.read_csv_table(out / "timeseries.csv")
+    ts = formats.read_csv_table(out / "timeseries.csv")
     assert list(ts["event"]).count("runaway") == 1 and ts["event"][-1] == "runaway"
     # What the check saw: the pole linkers gone, the pole rising step after step.
     assert ts["phi_pole"][-1] < 0.01

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from energymin.output import io
+from energymin.output import formats
 from energymin.app.cli import main
 from energymin.app.run import run_scene
 from energymin.scene import SceneError, with_changes
@@ -54,7 +54,7 @@ def _sweep(path, outdir, *extra):
 
 
 def _table(outdir):
-    return io.read_csv_table(Path(outdir) / "sweep.csv")
+    return formats.read_csv_table(Path(outdir) / "sweep.csv")
 
 
 @pytest.fixture(scope="module")

@@ -54,7 +54,7 @@ def check_output_folder(path, option="-o"):
     """Refuse, before any work, an output location that cannot be written.
 
     Whether an existing folder may be used or replaced is
-    :func:`energymin.output.io.check_output_dir`'s rule (applied when the command
+    :func:`energymin.output.folders.check_output_dir`'s rule (applied when the command
     claims the folder); this adds what that rule does not see: a parent on
     the way that is a file, and a location that is not writable.
 
@@ -74,11 +74,11 @@ def check_output_folder(path, option="-o"):
     shown = path
     path = Path(os.path.abspath(path))  # "" and "." are the current folder
     if os.path.lexists(path):
-        return  # an existing path: io.check_output_dir decides
+        return  # an existing path: folders.check_output_dir decides
     base = _nearest_existing(path)
     if not base.is_dir():
         raise UsageError(f"{option} {shown}: {base} is a file, not a folder")
-    # The folder is staged as a sibling and renamed into place (energymin.output.io):
+    # The folder is staged as a sibling and renamed into place (energymin.output.folders):
     # the first existing ancestor, in which the missing parents are made, must
     # be writable.
     if not os.access(base, os.W_OK | os.X_OK):
@@ -96,8 +96,8 @@ def _not_writable_reason(folder):
 
 
 def check_output_file(path, option, figure=False):
-    """Refuse, before any work, an output file that cannot be written (see io.output_file_problem)."""
-    from energymin.output.io import output_file_problem  # lazy: each command loads only what it uses (start-up time)
+    """Refuse, before any work, an output file that cannot be written (see folders.output_file_problem)."""
+    from energymin.output.folders import output_file_problem  # lazy: each command loads only what it uses (start-up time)
 
     problem = output_file_problem(path, figure)
     if problem is not None:
@@ -170,7 +170,10 @@ def _cmd_run(args):
 
 
 def _run_kinetics(scene, outdir, args, say):
-    from energymin.app.simulate import CHECKPOINT, finished_run, run_kinetics, work_folder  # lazy: each command loads only what it uses (start-up time)
+    from energymin.app.simulate import run_kinetics  # lazy: each command loads only what it uses (start-up time)
+    from energymin.output.checkpoint import work_folder  # lazy: each command loads only what it uses (start-up time)
+    from energymin.output.names import CHECKPOINT_FILE as CHECKPOINT  # lazy: each command loads only what it uses (start-up time)
+    from energymin.output.provenance import finished_run  # lazy: each command loads only what it uses (start-up time)
 
     if (args.resume and not args.overwrite and not (work_folder(outdir) / CHECKPOINT).exists()
             and finished_run(outdir, scene)):  # raises when it is a run of another scene
@@ -345,9 +348,9 @@ def _cmd_bvp(args):
     check_output_folder(outdir, "-o" if args.output else "output folder")
     say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr))
     say(f"energymin {__version__}: bvp {scene.name} (guess: {scene.mesh.nodes} nodes; tol {args.tol:g}; edge {edge})")
-    from energymin.output import io  # lazy: each command loads only what it uses (start-up time)
+    from energymin.output import folders  # lazy: each command loads only what it uses (start-up time)
 
-    with io.claim_output_dir(outdir, overwrite=args.overwrite, kind="bvp"):
+    with folders.claim_output_dir(outdir, overwrite=args.overwrite, kind="bvp"):
         try:
             res, summary = run_bvp(scene, outdir, tol=args.tol, max_nodes=args.max_nodes, edge=edge,
                                    progress=say, overwrite=args.overwrite)
@@ -526,7 +529,7 @@ def main(argv=None):
     int
         0, 1, 2 or 130 (Ctrl-C); never raises for anything a user can cause.
     """
-    from energymin.output.io import OutputError  # lazy: each command loads only what it uses (start-up time)
+    from energymin.output.folders import OutputError  # lazy: each command loads only what it uses (start-up time)
     from energymin.scene import SceneError  # lazy: each command loads only what it uses (start-up time)
 
     try:
@@ -547,7 +550,7 @@ def main(argv=None):
         _quiet_stdout()
         _say_error("the output pipe was closed before the output was complete (broken pipe)")
         return EXIT_BAD_INPUT
-    except OutputError as err:  # an output folder that may not be used (energymin.output.io)
+    except OutputError as err:  # an output folder that may not be used (energymin.output.folders)
         _say_error(err)
         return EXIT_BAD_INPUT
     except OSError as err:  # missing, unreadable or unwritable files; a full or read-only disk

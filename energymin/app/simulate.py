@@ -27,54 +27,38 @@ The run's state is checkpointed every ``time.checkpoint_every`` steps into
 the work folder ``OUTDIR.partial`` (atomically: a checkpoint is complete or
 absent); ``resume=True`` continues from the last one.  The restored state is
 exactly the state the uninterrupted run had, so the resumed time series is
-the same.  On completion the output folder is written (as for static runs)
-and the work folder removed.
-
-A checkpoint carries what it was made from: the scene (as a dict), the
-SHA-256 of its canonical JSON, the energymin version and the checkpoint
-format (:data:`CHECKPOINT_FORMAT`).  It is resumed only for the same scene
-and version; anything else, and a checkpoint that cannot be read, raises
-:class:`CheckpointError` (exit 2 on the command line) and leaves the work
-folder as it was (docs/reliability.md).
+the same.  On completion the output folder is written (as for static runs,
+:func:`energymin.output.run_writer.write_kinetics_run`) and the work folder
+removed.  A checkpoint is resumed only for the scene and version it was made
+from (:mod:`energymin.output.checkpoint`: its format, the rules for the work
+folder and :class:`~energymin.output.checkpoint.CheckpointError`).
 """
 
-import hashlib
-import json
-import os
-import secrets
 import sys
 import time
-import zipfile
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy
 from autograd import value_and_grad
 
-from energymin import __version__
 from energymin.physics import closed_forms
 from energymin.solvers import grid
-from energymin.output import io
+from energymin.output import folders
+from energymin.output.checkpoint import (
+    State, clean_work_folder, load_checkpoint, prepare_work_folder, save_checkpoint, work_folder,
+)
 from energymin.output.names import CHECKPOINT_FILE
-from energymin.output import mesh
+from energymin.output.run_writer import profile_columns, write_kinetics_run
 from energymin.physics import model
-from energymin.app.run import profile_columns, summarize
 from energymin.solvers.equilibrium import EXHAUSTED_EDGE, solve
 from energymin.physics.fields import CoatStep, MaterialField, ScaledCoat
 from energymin.kinetics import lipids as ps_kinetics
 from energymin.kinetics import linkers as linker_kinetics
 from energymin.kinetics import noise as noise_model
-from energymin.scene import scene_to_dict
 
-__all__ = [
-    "State", "Run", "simulate", "material_grid", "self_touching", "runaway_cause", "CHECKPOINT",
-    "CHECKPOINT_FORMAT", "CheckpointError", "scene_hash", "read_checkpoint", "checkpoint_problem",
-    "run_kinetics", "write_kinetics_run", "work_folder",
-]
+__all__ = ["Run", "simulate", "material_grid", "self_touching", "runaway_cause", "run_kinetics"]
 
-CHECKPOINT = CHECKPOINT_FILE
-#: Layout of checkpoint.npz: 2 adds the scene, its hash and the format (1: none of them).
-CHECKPOINT_FORMAT = 2
 #: The tightest tolerance a step's solve is given (``time.relative_gtol``):
 #: above the rounding floor of the scaled gradient, measured 4e-12 at 100
 #: nodes and 7e-11 at 400 on the WT bud.
@@ -85,11 +69,6 @@ RUNAWAY_PHI = 0.01
 #: The least rise of the pole over ``time.runaway_steps`` steps, as a
 #: fraction of its height, that :func:`runaway_cause` reads as a runaway.
 RUNAWAY_RISE = 0.1
-SHAPE_COLUMNS = ("s", "r", "z", "psi", "H", "C", "phi")
-TIMESERIES = (
-    "step", "t", "pole_height", "z_max", "phi_pole", "C_pole", "energy", "overhang",
-    "neck_radius", "iterations", "substeps", "converged", "max_abs_psi", "event",
-)
 
 
 def material_grid(scene, n):
@@ -128,28 +107,6 @@ def self_touching(r, z, gap):
     near = numpy.abs(s[:, None] - s_seg) <= 2.0 * numpy.pi * gap
     dist = numpy.where(near, numpy.inf, dist)
     return bool(numpy.min(dist) < gap)
-
-
-@dataclass
-class State:
-    """Everything the loop needs to continue: what a checkpoint holds."""
-
-    step: int
-    t: float
-    x: numpy.ndarray
-    dt_grid: numpy.ndarray
-    multiplier: float
-    a_material: numpy.ndarray
-    phi: object  # (m,) or None
-    ps: object  # (m,) or None
-    rng_state: object
-    rows: list = field(default_factory=list)
-    shapes: list = field(default_factory=list)  # dicts with "t" and SHAPE_COLUMNS
-    events: dict = field(default_factory=dict)
-    #: Edge radius of the last equilibrium under membrane.edge = "paper"
-    #: (its clamped patch), nm; None for "frame".  The next solve starts its
-    #: edge root find there, and a resumed run restarts exactly where it stopped.
-    edge_radius: object = None
 
 
 @dataclass
@@ -349,10 +306,8 @@ def _exhausted_cause(scene, eq):
 
 
 def _shape(t, eq):
-    p = eq.profile
-    phi = eq.phi if eq.phi is not None else numpy.full(p.r.shape, numpy.nan)
-    cols = {"s": p.s, "r": p.r, "z": p.z, "psi": p.psi_node, "H": p.H, "C": eq.C, "phi": phi}
-    return {"t": t, **{k: numpy.asarray(v, float) for k, v in cols.items()}}
+    """A saved shape: the time t (s) and the profile's columns (profile.csv's, (n+1,) each)."""
+    return {"t": t, **{k: numpy.asarray(v, float) for k, v in profile_columns(eq).items()}}
 
 
 def _solve_step(scene, state, warm, phi, ps):
@@ -431,163 +386,6 @@ def _regrid(scene, eq):
     return grid.resample_angles(eq.problem.dt, eq.x, dt_new), dt_new
 
 
-class CheckpointError(io.OutputError):
-    """A checkpoint that cannot be resumed (unreadable, or made from another scene or
-    version); the message names the file and what differs. The work folder is kept."""
-
-
-def scene_hash(scene_dict):
-    """SHA-256 (hex) of a scene dict's canonical JSON (sorted keys, no spaces)."""
-    text = json.dumps(io.to_jsonable(scene_dict), sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def _save_checkpoint(work, state, scene):
-    """Write checkpoint.npz atomically: a temporary name unique to this write, then a rename."""
-    scene_dict = scene_to_dict(scene)
-    arrays = {
-        "step": numpy.array(state.step),
-        "t": numpy.array(state.t),
-        "x": state.x,
-        "dt_grid": state.dt_grid,
-        "multiplier": numpy.array(state.multiplier),
-        "edge_radius": numpy.array(numpy.nan if state.edge_radius is None else state.edge_radius),
-        "a_material": state.a_material,
-        "meta": numpy.array(
-            json.dumps(
-                {
-                    "rng_state": state.rng_state,
-                    "rows": state.rows,
-                    "events": state.events,
-                    "shape_times": [s["t"] for s in state.shapes],
-                    "has_phi": state.phi is not None,
-                    "has_ps": state.ps is not None,
-                    "version": __version__,
-                    "format": CHECKPOINT_FORMAT,
-                    "scene": io.to_jsonable(scene_dict),
-                    "scene_hash": scene_hash(scene_dict),
-                },
-                default=_json_default,
-            )
-        ),
-    }
-    if state.phi is not None:
-        arrays["phi"] = state.phi
-    if state.ps is not None:
-        arrays["ps"] = state.ps
-    for k, shape in enumerate(state.shapes):
-        for col in SHAPE_COLUMNS:
-            arrays[f"shape{k}_{col}"] = shape[col]
-    tmp = work / f".checkpoint.tmp-{secrets.token_hex(4)}.npz"
-    try:
-        numpy.savez(tmp, **arrays)
-        os.replace(tmp, work / CHECKPOINT)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def _json_default(obj):
-    if isinstance(obj, (numpy.integer,)):
-        return int(obj)
-    if isinstance(obj, (numpy.floating,)):
-        return float(obj)
-    if isinstance(obj, numpy.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (numpy.bool_,)):
-        return bool(obj)
-    raise TypeError(type(obj))
-
-
-_DISCARD = "rerun with --overwrite (and without --resume) to discard it and start again; nothing was changed"
-
-
-def read_checkpoint(work):
-    """Read ``work/checkpoint.npz``: (State, meta dict).
-
-    Raises :class:`CheckpointError` naming the file when it cannot be read
-    (truncated, not a checkpoint, keys missing); the file is left as it is.
-    """
-    path = Path(work) / CHECKPOINT
-    try:
-        with numpy.load(path, allow_pickle=False) as f:
-            meta = json.loads(str(f["meta"]))
-            shapes = []
-            for k, t in enumerate(meta["shape_times"]):
-                shapes.append({"t": t, **{col: f[f"shape{k}_{col}"] for col in SHAPE_COLUMNS}})
-            state = State(
-                step=int(f["step"]),
-                t=float(f["t"]),
-                x=f["x"],
-                dt_grid=f["dt_grid"],
-                multiplier=float(f["multiplier"]),
-                a_material=f["a_material"],
-                phi=f["phi"] if meta["has_phi"] else None,
-                ps=f["ps"] if meta["has_ps"] else None,
-                rng_state=meta["rng_state"],
-                rows=meta["rows"],
-                shapes=shapes,
-                events=meta["events"],
-                edge_radius=(float(f["edge_radius"]) if "edge_radius" in f.files
-                             and not numpy.isnan(f["edge_radius"]) else None),  # format 1 has none
-            )
-    except (OSError, EOFError, ValueError, KeyError, TypeError, IndexError, zipfile.BadZipFile) as exc:
-        raise CheckpointError(path, f"cannot be read as an energymin checkpoint ({type(exc).__name__}: "
-                                    f"{exc}); the partial run is kept", _DISCARD) from None
-    if not isinstance(meta, dict):
-        raise CheckpointError(path, "cannot be read as an energymin checkpoint", _DISCARD)
-    return state, meta
-
-
-def checkpoint_problem(work, scene):
-    """Why the checkpoint in ``work`` cannot be resumed for ``scene`` (a sentence), or None.
-
-    None also when there is no checkpoint. Resumable means: readable, of this format,
-    written by this energymin version, from the same scene (every key, compared as
-    :func:`energymin.output.io.scene_differences` does, and the hash of its canonical form).
-    """
-    path = Path(work) / CHECKPOINT
-    if not path.exists():
-        return None
-    try:
-        state, meta = read_checkpoint(work)
-    except CheckpointError as err:
-        return err.problem
-    if meta.get("format") != CHECKPOINT_FORMAT or "scene" not in meta:
-        return (f"was written in checkpoint format {meta.get('format', 1)} (energymin "
-                f"{meta.get('version', '?')}), which does not record its scene, so it cannot be "
-                f"checked against this one")
-    if meta.get("version") != __version__:
-        return (f"was written by energymin {meta.get('version')}; this is energymin {__version__}, "
-                f"and a run is resumed only by the version that started it")
-    now = scene_to_dict(scene)
-    diff = io.scene_differences(meta["scene"], now)
-    if diff or meta.get("scene_hash") != scene_hash(now):
-        return ("was made from a different scene: " + "; ".join(diff or ["(scene hash differs)"]))
-    return None
-
-
-def _load_checkpoint(work, scene):
-    """The state of a resumable checkpoint; :class:`CheckpointError` otherwise."""
-    problem = checkpoint_problem(work, scene)
-    if problem is not None:
-        hint = _DISCARD
-        if problem.startswith("was made from"):
-            hint = "resume with the scene it was made from, or " + _DISCARD
-        elif problem.startswith("was written by energymin"):
-            hint = "resume it with that version, or " + _DISCARD
-        raise CheckpointError(Path(work) / CHECKPOINT, problem, hint)
-    return read_checkpoint(work)[0]
-
-
-def _clean_work(work):
-    """Remove checkpoint temporaries of killed writers (the caller holds the lock)."""
-    for p in work.iterdir():
-        if p.name != CHECKPOINT and p.name != io.MARKER_FILE and (
-            p.name == "checkpoint.npz.tmp.npz" or (p.name.startswith(".checkpoint.tmp-") and p.suffix == ".npz")
-        ):
-            p.unlink(missing_ok=True)
-
 
 class _Progress:
     """A one-line progress display on stderr (only on a terminal)."""
@@ -652,8 +450,9 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
         Folder for checkpoints (created; the caller removes it when done).
     resume : bool
         Continue from the checkpoint in ``workdir`` if there is one; it must have
-        been made from the same scene by this version (:func:`checkpoint_problem`),
-        otherwise :class:`CheckpointError` before anything is computed.
+        been made from the same scene by this version
+        (:func:`energymin.output.checkpoint.checkpoint_problem`), otherwise
+        :class:`~energymin.output.checkpoint.CheckpointError` before anything is computed.
     progress : bool
         Show a progress line on a terminal.
     on_step : callable, optional
@@ -667,17 +466,17 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
     work = Path(workdir)
     if not work.is_dir():
         work.mkdir(parents=True, exist_ok=True)
-        io.mark_folder(work, "partial")
+        folders.mark_folder(work, "partial")
     tm = scene.time
-    if resume and (work / CHECKPOINT).exists():
-        state = _load_checkpoint(work, scene)
-        _clean_work(work)
+    if resume and (work / CHECKPOINT_FILE).exists():
+        state = load_checkpoint(work, scene)
+        clean_work_folder(work)
         eq = _equilibrate(scene, state, state.phi, state.ps, x0=state.x, dt0=state.dt_grid)
     else:
         state, eq = _initial_state(scene)
         state.rows.append(_row(0, 0.0, eq, 0))
         state.shapes.append(_shape(0.0, eq))
-        _save_checkpoint(work, state, scene)
+        save_checkpoint(work, state, scene)
     rng = numpy.random.default_rng()
     rng.bit_generator.state = state.rng_state
     stop_reason = "completed"
@@ -730,7 +529,7 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
             on_step(state, row)
         bar.update(state, row)
         if stop_reason != "completed" or state.step % tm.checkpoint_every == 0 or state.step == tm.steps:
-            _save_checkpoint(work, state, scene)
+            save_checkpoint(work, state, scene)
         if stop_reason != "completed":
             break
     bar.close()
@@ -738,135 +537,16 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
     return Run(scene, state, eq, stop_reason, ok, time.perf_counter() - t_start)
 
 
-def write_kinetics_run(run, outdir, n_theta=64, overwrite=False):
-    """Write the output folder of a kinetics run atomically; return the summary.
-
-    An existing ``outdir`` is replaced only when it is an energymin folder and
-    ``overwrite`` is true (:func:`energymin.output.io.check_output_dir`).
-    """
-
-    eq = run.final
-    summary = summarize(eq, n_theta)
-    st = run.state
-    rows = st.rows
-    summary.update(
-        {
-            "converged": bool(run.ok and all(r["converged"] for r in rows)),
-            "kinetics": {
-                "steps": st.step,
-                "t_end": st.t,
-                "step": run.scene.time.step,
-                "iterations_total": int(sum(r["iterations"] for r in rows)),
-                "iterations_per_step_median": float(numpy.median([r["iterations"] for r in rows[1:]]))
-                if len(rows) > 1 else None,
-                "halved_steps": int(sum(1 for r in rows if r["substeps"] > 1)),
-                "wall_time_s": run.wall_time_s,
-            },
-            "events": {
-                "first_overhang_t": st.events.get("first_overhang_t"),
-                "stop_t": st.events.get("stop_t"),
-                "stop_reason": run.stop_reason,
-                "runaway_t": st.events.get("runaway_t"),
-                "runaway": st.events.get("runaway"),
-            },
-            "wall_time_s": run.wall_time_s,
-        }
-    )
-    summary["scene"] = scene_to_dict(run.scene)
-    with io.atomic_output_dir(outdir, overwrite=overwrite, kind="kinetics") as tmp:
-        io.write_json(tmp / io.SUMMARY_FILE, summary)
-        io.write_profile_csv(tmp / io.PROFILE_FILE, profile_columns(eq))
-        terms = [k for k in rows[0] if k.startswith("energy_")]
-        io.write_timeseries_csv(tmp / io.TIMESERIES_FILE, rows, list(TIMESERIES) + terms)
-        shapes = {"t": numpy.array([s["t"] for s in st.shapes])}
-        for k, s in enumerate(st.shapes):
-            for col in SHAPE_COLUMNS:
-                shapes[f"{col}_{k}"] = s[col]
-        shapes["count"] = numpy.array(len(st.shapes))
-        numpy.savez(tmp / io.RESULT_FILE, **shapes)
-        fields = {"H": eq.profile.H, "C": eq.C}
-        if eq.phi is not None:
-            fields["phi"] = eq.phi
-        mesh.write_mesh_files(tmp, eq.profile.r, eq.profile.z, fields, n_theta=n_theta, stem="shape")
-        t_oh = st.events.get("first_overhang_t")
-        if t_oh is not None:
-            s = next(s for s in st.shapes if s["t"] == t_oh)
-            f = {"H": s["H"], "C": s["C"]}
-            if eq.phi is not None:
-                f["phi"] = s["phi"]
-            mesh.write_mesh_files(tmp, s["r"], s["z"], f, n_theta=n_theta, stem="first_overhang",
-                                  formats=("ply",))
-    return summary
-
-
-def work_folder(outdir):
-    """The work folder of a kinetics run: ``OUTDIR.partial`` beside ``OUTDIR``."""
-    outdir = io._output_path(outdir)
-    return outdir.with_name(outdir.name + ".partial")
-
-
-def finished_run(outdir, scene):
-    """Whether ``outdir`` holds a finished energymin run of this very scene.
-
-    False when it holds no energymin run; :class:`energymin.output.io.OutputError` naming
-    the keys when it holds a run of another scene.
-    """
-    outdir = Path(outdir)
-    info = io.folder_info(outdir)
-    if info is None or info["family"] != "run" or not (outdir / io.SUMMARY_FILE).is_file():
-        return False
-    try:
-        old = io.read_json(outdir / io.SUMMARY_FILE).get("scene")
-    except (OSError, ValueError, AttributeError):
-        old = None
-    diff = io.scene_differences(old, scene_to_dict(scene)) if isinstance(old, dict) else ["scene unreadable"]
-    if diff:
-        raise io.OutputError(outdir, "holds a finished run of a different scene (" + "; ".join(diff) + ")",
-                             "add --overwrite to replace it, or choose another folder")
-    return True
-
-
-def _prepare_work(work, scene, resume, overwrite):
-    """Apply the rules for an existing work folder before anything is computed.
-
-    Returns whether to resume. Raises :class:`energymin.output.io.OutputError` (a folder that
-    is not energymin's; an unfinished run without ``resume`` or ``overwrite``) or
-    :class:`CheckpointError` (``resume`` against a checkpoint that cannot be resumed).
-    """
-    if not os.path.lexists(work):
-        return False
-    info = io.folder_info(work)
-    if info is None or info["family"] != "partial":
-        raise io.OutputError(work, "exists but is not an energymin work folder; energymin uses it for "
-                                   "its checkpoints and will not touch it", "move it away or choose another -o")
-    if not (work / CHECKPOINT).exists():
-        return False  # killed before its first checkpoint: nothing to lose
-    if resume:
-        _load_checkpoint(work, scene)  # raises when it cannot be resumed
-        return True
-    if overwrite:
-        left = io.remove_owned(work)
-        if left:
-            raise io.OutputError(work, f"holds files energymin did not write ({', '.join(left)})",
-                                 "move them out; the checkpoint was discarded")
-        return False
-    try:
-        state, _ = read_checkpoint(work)
-        where = f" (checkpoint at step {state.step}, t = {state.t:g} s)"
-    except CheckpointError:
-        where = " (its checkpoint cannot be read)"
-    raise io.OutputError(work, f"holds an unfinished run{where}",
-                         "add --resume to continue it, or --overwrite to discard it and start again")
-
-
 def run_kinetics(scene, outdir, resume=False, progress=True, overwrite=False):
     """Simulate and write the output folder; the work folder is OUTDIR.partial.
 
     Everything about the folders is decided before the first solve, under the lock of
-    OUTDIR (which covers OUTDIR.partial): OUTDIR by :func:`energymin.output.io.check_output_dir`;
-    an existing OUTDIR.partial with a checkpoint is continued with ``resume`` (when
-    made from the same scene and version, else :class:`CheckpointError`), discarded
-    with ``overwrite``, and otherwise refused (:class:`energymin.output.io.OutputError`).
+    OUTDIR (which covers OUTDIR.partial): OUTDIR by
+    :func:`energymin.output.folders.check_output_dir`; an existing OUTDIR.partial with a
+    checkpoint is continued with ``resume`` (when made from the same scene and version,
+    else :class:`~energymin.output.checkpoint.CheckpointError`), discarded with
+    ``overwrite``, and otherwise refused (:class:`energymin.output.folders.OutputError`);
+    :func:`energymin.output.checkpoint.prepare_work_folder`.
 
     Returns
     -------
@@ -875,9 +555,9 @@ def run_kinetics(scene, outdir, resume=False, progress=True, overwrite=False):
     """
     outdir = Path(outdir)
     work = work_folder(outdir)
-    with io.claim_output_dir(outdir, overwrite=overwrite, kind="kinetics"):
-        resume = _prepare_work(work, scene, resume, overwrite)
+    with folders.claim_output_dir(outdir, overwrite=overwrite, kind="kinetics"):
+        resume = prepare_work_folder(work, scene, resume, overwrite)
         run = simulate(scene, work, resume=resume, progress=progress)
         summary = write_kinetics_run(run, outdir, overwrite=overwrite)
-        io.remove_owned(work)
+        folders.remove_owned(work)
     return run, summary

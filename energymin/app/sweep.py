@@ -30,7 +30,7 @@ from the point folders on start, so an interrupted sweep loses no finished point
 ``overwrite=True`` (``--overwrite``) discards an existing sweep folder instead.
 
 Faults: the sweep folder is locked while the sweep runs (a second sweep into it
-fails at once, :class:`energymin.output.io.OutputError`); each point's writer locks its own
+fails at once, :class:`energymin.output.folders.OutputError`); each point's writer locks its own
 folder; local workers die with the parent process (``PR_SET_PDEATHSIG`` on Linux, a
 watchdog thread elsewhere), so a killed sweep leaves no worker writing behind it.
 
@@ -57,7 +57,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from energymin.output.names import SWEEP_FILE
+from energymin.output.names import SUMMARY_FILE, SWEEP_FILE
 
 try:
     import tomllib
@@ -496,16 +496,16 @@ def _base_row(sweep, point, outdir):
 
 def collect_rows(sweep, outdir) -> list:
     """sweep.csv rows rebuilt from the point folders (pending where a folder is missing)."""
-    from energymin.output import io  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
+    from energymin.output import formats  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
 
     outdir = Path(outdir)
     rows = []
     for p in sweep.points:
         row = _base_row(sweep, p, outdir)
-        summ = outdir / p.folder / io.SUMMARY_FILE
+        summ = outdir / p.folder / SUMMARY_FILE
         if summ.is_file():
             try:
-                row.update(_row_from_summary(io.read_json(summ)))
+                row.update(_row_from_summary(formats.read_json(summ)))
             except (OSError, ValueError) as exc:
                 row.update(status="failed", reason=f"unreadable summary.json: {exc}")
         else:
@@ -515,12 +515,12 @@ def collect_rows(sweep, outdir) -> list:
 
 
 def _write_table(outdir, sweep, rows):
-    from energymin.output import io  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
+    from energymin.output import formats  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
 
     path = Path(outdir) / SWEEP_FILE
     tmp = path.with_name(f".{SWEEP_FILE}.tmp-{secrets.token_hex(4)}")  # unique per write
     try:
-        io.write_csv_table(tmp, rows, list(sweep.keys) + list(RESULT_COLUMNS))
+        formats.write_csv_table(tmp, rows, list(sweep.keys) + list(RESULT_COLUMNS))
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -531,13 +531,13 @@ def _write_table(outdir, sweep, rows):
 def _clean_leftovers(outdir):
     """Remove what killed writers left in the sweep folder (the caller holds its lock).
 
-    Staging folders of point writers that have exited (:func:`energymin.output.io.remove_stale_staging`:
+    Staging folders of point writers that have exited (:func:`energymin.output.folders.remove_stale_staging`:
     never one whose writer may still run) and temporary copies of sweep.csv (only the
     sweep's own process writes those).
     """
-    from energymin.output import io  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
+    from energymin.output import folders  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
 
-    io.remove_stale_staging(outdir)
+    folders.remove_stale_staging(outdir)
     for p in Path(outdir).glob(f".{SWEEP_FILE}.tmp-*"):
         if p.is_file():
             p.unlink(missing_ok=True)
@@ -547,10 +547,10 @@ def _stale_points(sweep, outdir):
     """Remove point folders and checkpoints made from another scene than the sweep asks now.
 
     Each point folder's summary.json scene, and a kinetics point's checkpoint
-    (:func:`energymin.app.simulate.checkpoint_problem`), is compared with the point's scene.
+    (:func:`energymin.output.checkpoint.checkpoint_problem`), is compared with the point's scene.
     Only what energymin wrote is removed. Returns (count, an example reason or None).
     """
-    from energymin.output import io  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
+    from energymin.output import folders, formats, provenance  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
     from energymin.scene import scene_to_dict  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
 
     count, example = 0, None
@@ -558,24 +558,24 @@ def _stale_points(sweep, outdir):
         folder = Path(outdir) / p.folder
         want = scene_to_dict(p.scene)
         reason = None
-        if (folder / io.SUMMARY_FILE).is_file() and io.folder_info(folder) is not None:
+        if (folder / SUMMARY_FILE).is_file() and folders.folder_info(folder) is not None:
             try:
-                made = io.read_json(folder / io.SUMMARY_FILE).get("scene")
+                made = formats.read_json(folder / SUMMARY_FILE).get("scene")
             except (OSError, ValueError, AttributeError):
                 made = None
-            diff = io.scene_differences(made, want) if isinstance(made, dict) else ["no scene recorded"]
+            diff = provenance.scene_differences(made, want) if isinstance(made, dict) else ["no scene recorded"]
             if diff:
                 reason = f"{p.folder}: {diff[0]}" + (f" (and {len(diff) - 1} more)" if len(diff) > 1 else "")
-                io.remove_owned(folder)
+                folders.remove_owned(folder)
         if p.scene.time is not None:
-            from energymin.app.simulate import checkpoint_problem, work_folder  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
+            from energymin.output.checkpoint import checkpoint_problem, work_folder  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
 
             work = work_folder(folder)
-            if io.folder_info(work) is not None:
+            if folders.folder_info(work) is not None:
                 problem = checkpoint_problem(work, p.scene)
                 if problem is not None:
                     reason = reason or f"{work.name}: checkpoint {problem}"
-                    io.remove_owned(work)
+                    folders.remove_owned(work)
         if reason is not None:
             count += 1
             example = example or reason
@@ -620,8 +620,8 @@ def run_sweep(sweep, outdir, workers=None, scheduler=None, progress=True, say=No
     outdir : path
         The sweep folder (created): one run folder per point and sweep.csv. An
         existing one must be an energymin sweep folder (or empty); it is continued,
-        or replaced with ``overwrite`` (:func:`energymin.output.io.check_output_dir`, else
-        :class:`energymin.output.io.OutputError` before anything runs). It is locked while
+        or replaced with ``overwrite`` (:func:`energymin.output.folders.check_output_dir`, else
+        :class:`energymin.output.folders.OutputError` before anything runs). It is locked while
         the sweep runs.
     workers : int, optional
         Local process-pool size (default ``os.cpu_count()``); ignored with ``scheduler``.
@@ -636,16 +636,16 @@ def run_sweep(sweep, outdir, workers=None, scheduler=None, progress=True, say=No
         Discard an existing energymin sweep folder (only what energymin wrote in it)
         and start again.
     """
-    from energymin.output import io  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
+    from energymin.output import folders  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
 
     say = say or (lambda msg: None)
-    outdir = io._output_path(outdir)
-    with io.claim_output_dir(outdir, overwrite=overwrite, kind="sweep", resume=not overwrite):
+    outdir = folders._output_path(outdir)
+    with folders.claim_output_dir(outdir, overwrite=overwrite, kind="sweep", resume=not overwrite):
         return _run_sweep_locked(sweep, outdir, workers, scheduler, progress, say, overwrite)
 
 
 def _run_sweep_locked(sweep, outdir, workers, scheduler, progress, say, overwrite):
-    from energymin.output import io  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
+    from energymin.output import folders  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
     from energymin.scene import scene_to_dict  # lazy: a worker pins BLAS threads before numpy loads (_pin_blas)
 
     client = None
@@ -654,15 +654,15 @@ def _run_sweep_locked(sweep, outdir, workers, scheduler, progress, say, overwrit
 
         client = Client(scheduler)  # before anything is written
     try:
-        if overwrite and io.check_output_dir(outdir, overwrite=True, kind="sweep") == "replace":
-            old = io._sibling_name(outdir.parent, outdir.name, "old")
+        if overwrite and folders.check_output_dir(outdir, overwrite=True, kind="sweep") == "replace":
+            old = folders._sibling_name(outdir.parent, outdir.name, "old")
             os.rename(outdir, old)
-            left = io.remove_owned(old)
+            left = folders.remove_owned(old)
             say(f"--overwrite: discarded the sweep in {outdir}"
                 + (f" (kept {old.name}: it holds {', '.join(left)})" if left else ""))
         outdir.mkdir(parents=True, exist_ok=True)
-        if io.folder_info(outdir) is None or io.folder_info(outdir)["marker"] is None:
-            io.mark_folder(outdir, "sweep")
+        if folders.folder_info(outdir) is None or folders.folder_info(outdir)["marker"] is None:
+            folders.mark_folder(outdir, "sweep")
         _clean_leftovers(outdir)
         stale, example = _stale_points(sweep, outdir)
         if stale:

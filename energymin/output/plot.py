@@ -27,8 +27,11 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from energymin.output import io as _io
-from energymin.output.names import SWEEP_FILE
+from energymin.output.formats import read_csv_table, read_json, read_profile
+from energymin.output.names import (
+    PROFILE_COLUMNS, PROFILE_FILE, PROFILE_REQUIRED, RESULT_FILE, SUMMARY_FILE, SWEEP_FILE, TIMESERIES_FILE,
+)
+from energymin.output.runs import SavedRun
 
 __all__ = [
     "PlotInputError",
@@ -72,7 +75,7 @@ class PlotInputError(ValueError):
 
 def _read_json_checked(path: Path):
     try:
-        return _io.read_json(path)
+        return read_json(path)
     except (ValueError, RecursionError) as exc:  # JSONDecodeError, UnicodeDecodeError
         text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise PlotInputError(f"{path}: not a readable JSON file ({text})") from None
@@ -93,10 +96,10 @@ def _numbers(path: Path, table: Mapping[str, Any], name: str, finite: bool) -> n
     return col
 
 
-def read_run_checked(outdir: str | os.PathLike) -> _io.SavedRun:
+def read_run_checked(outdir: str | os.PathLike) -> SavedRun:
     """Read a run folder for drawing, checking every file a figure uses.
 
-    Like :func:`energymin.output.io.read_run`, but a missing, truncated or garbled
+    Like :func:`energymin.output.runs.read_run`, but a missing, truncated or garbled
     summary.json, profile.csv, timeseries.csv or result.npz raises
     :class:`PlotInputError` naming the file and what is wrong, before any
     figure is drawn.
@@ -108,34 +111,34 @@ def read_run_checked(outdir: str | os.PathLike) -> _io.SavedRun:
 
     Returns
     -------
-    energymin.output.io.SavedRun
+    energymin.output.runs.SavedRun
     """
     outdir = Path(outdir)
     if not outdir.is_dir():
         raise PlotInputError(f"{outdir}: no such run folder")
-    missing = [f for f in (_io.SUMMARY_FILE, _io.PROFILE_FILE) if not (outdir / f).is_file()]
+    missing = [f for f in (SUMMARY_FILE, PROFILE_FILE) if not (outdir / f).is_file()]
     if missing:
         raise PlotInputError(f"{outdir}: not an energymin run folder (missing {', '.join(missing)})")
-    summary = _read_json_checked(outdir / _io.SUMMARY_FILE)
+    summary = _read_json_checked(outdir / SUMMARY_FILE)
     if not isinstance(summary, dict):
-        raise PlotInputError(f"{outdir / _io.SUMMARY_FILE}: expected a JSON object")
+        raise PlotInputError(f"{outdir / SUMMARY_FILE}: expected a JSON object")
     for key in ("scene", "events"):
         if summary.get(key) is not None and not isinstance(summary[key], dict):
-            raise PlotInputError(f"{outdir / _io.SUMMARY_FILE}: {key!r} is not a JSON object")
-    path = outdir / _io.PROFILE_FILE
+            raise PlotInputError(f"{outdir / SUMMARY_FILE}: {key!r} is not a JSON object")
+    path = outdir / PROFILE_FILE
     try:
-        profile = _io.read_profile(path)
+        profile = read_profile(path)
     except (ValueError, csv_error()) as exc:
         raise PlotInputError(f"{path}: not a readable profile table ({exc})".replace(f"({path}: ", "(")) from None
-    for name in ("s", "r", "z"):
+    for name in PROFILE_REQUIRED:
         _numbers(path, profile, name, finite=True)
     if profile["r"].size < 2:
         raise PlotInputError(f"{path}: {profile['r'].size} rows; a profile needs at least 2 nodes")
     timeseries = None
-    path = outdir / _io.TIMESERIES_FILE
+    path = outdir / TIMESERIES_FILE
     if path.is_file():
         try:
-            timeseries = _io.read_csv_table(path)
+            timeseries = read_csv_table(path)
         except (ValueError, csv_error()) as exc:
             raise PlotInputError(f"{path}: not a readable table ({exc})".replace(f"({path}: ", "(")) from None
         _numbers(path, timeseries, "t", finite=True)
@@ -143,9 +146,9 @@ def read_run_checked(outdir: str | os.PathLike) -> _io.SavedRun:
             _numbers(path, timeseries, name, finite=False)
         if timeseries["t"].size == 0:
             raise PlotInputError(f"{path}: no rows")
-    if (outdir / _io.RESULT_FILE).exists():
+    if (outdir / RESULT_FILE).exists():
         load_shapes(outdir)  # checked here, drawn later
-    return _io.SavedRun(path=outdir, summary=summary, profile=profile, timeseries=timeseries)
+    return SavedRun(path=outdir, summary=summary, profile=profile, timeseries=timeseries)
 
 
 def csv_error():
@@ -160,7 +163,7 @@ def _new_axes(figsize=(6.4, 4.8)):
 
 
 def _profile_dict(profile: Any) -> Mapping[str, Any]:
-    """Accept a dict of arrays or anything with a ``.profile`` dict (io.SavedRun)."""
+    """Accept a dict of arrays or anything with a ``.profile`` dict (runs.SavedRun)."""
     if hasattr(profile, "profile") and not isinstance(profile, Mapping):
         profile = profile.profile
     for key in ("s", "r", "z"):
@@ -216,7 +219,7 @@ def plot_profile(
     """Draw the membrane section, mirrored about the symmetry axis.
 
     ``profile`` is a dict with (n,) arrays ``s``, ``r``, ``z`` from pole to edge (and
-    optionally ``phi``, ``C``, ``H``), e.g. :func:`energymin.output.io.read_profile`'s result.
+    optionally ``phi``, ``C``, ``H``), e.g. :func:`energymin.output.formats.read_profile`'s result.
     If ``color_by`` names a column present and not all NaN, the line is a
     :class:`~matplotlib.collections.LineCollection` coloured by it (``cmap``; limits
     ``clim``, default [0, 1] for phi and the data range otherwise) with a colour bar
@@ -349,7 +352,7 @@ def _save(fig: Figure, path: Path, dpi: int) -> Path:
     return path
 
 
-def _color_for_run(run: _io.SavedRun) -> str | None:
+def _color_for_run(run: SavedRun) -> str | None:
     """phi when the scene models linkers, else C when it has a coat, else plain."""
     scene = run.scene
     if "linkers" in scene and _column(run.profile, "phi") is not None:
@@ -360,7 +363,7 @@ def _color_for_run(run: _io.SavedRun) -> str | None:
     return None
 
 
-def _title(run: _io.SavedRun) -> str:
+def _title(run: SavedRun) -> str:
     sm = run.summary
     parts = [run.name]
     zmax = sm.get("z_max")
@@ -452,8 +455,8 @@ def load_shapes(outdir: str | os.PathLike) -> list[dict]:
     as a kinetics run writes it (truncated, garbled, keys or shapes missing).
     """
 
-    path = Path(outdir) / _io.RESULT_FILE
-    cols = ("s", "r", "z", "psi", "H", "C", "phi")
+    path = Path(outdir) / RESULT_FILE
+    cols = PROFILE_COLUMNS
     try:
         with np.load(path, allow_pickle=False) as f:
             count = int(f["count"])
@@ -564,7 +567,7 @@ def plot_kinetics(outdir, run=None, dpi=150) -> list[Path]:
         axes[0].legend(loc="best", fontsize=8)
     fig.suptitle(_title(run))
     paths = [_save(fig, outdir / "timecourse.png", dpi)]
-    if (outdir / _io.RESULT_FILE).exists():
+    if (outdir / RESULT_FILE).exists():
         shapes = load_shapes(outdir)
         fig = Figure(figsize=(12, 3), layout="constrained")
         FigureCanvasAgg(fig)
@@ -630,7 +633,7 @@ def plot_sweep(outdir: str | os.PathLike, x: str | None = None, y: str | None = 
     outdir = Path(outdir)
     path = outdir / SWEEP_FILE
     try:
-        table = _io.read_csv_table(path)
+        table = read_csv_table(path)
     except (ValueError, csv_error()) as exc:  # UnicodeDecodeError too
         raise PlotInputError(f"{path}: not a readable sweep table ({exc})".replace(f"({path}: ", "(")) from None
     names = list(table)

@@ -59,8 +59,9 @@ from scipy.integrate import solve_bvp
 from scipy.interpolate import CubicHermiteSpline
 
 from energymin import __version__
-from energymin.output import io
-from energymin.output import mesh
+from energymin.output import folders, formats
+from energymin.output.names import PROFILE_FILE, SUMMARY_FILE
+from energymin.output import mesh, mesh_files
 from energymin.solvers.edge import EDGE_CONDITIONS  # "paper", "frame": the values of membrane.edge
 from energymin.physics.model import pressure_region
 from energymin.solvers.equilibrium import neck_radius, solve
@@ -693,13 +694,13 @@ def write_bvp_run(res, outdir, tol=None, n_theta=64, overwrite=False):
     summary["bvp_tol"] = tol
     phi = res.phi if res.phi is not None else numpy.full(res.r.shape, numpy.nan)
     cols = {"s": res.s, "r": res.r, "z": res.z, "psi": res.psi, "H": res.H, "C": res.C, "phi": phi}
-    with io.atomic_output_dir(outdir, overwrite=overwrite, kind="bvp") as tmp:
-        io.write_json(tmp / io.SUMMARY_FILE, summary)
-        io.write_profile_csv(tmp / io.PROFILE_FILE, cols)
+    with folders.atomic_output_dir(outdir, overwrite=overwrite, kind="bvp") as tmp:
+        formats.write_json(tmp / SUMMARY_FILE, summary)
+        formats.write_profile_csv(tmp / PROFILE_FILE, cols)
         fields = {"H": res.H, "C": res.C}
         if res.phi is not None:
             fields["phi"] = res.phi
-        mesh.write_mesh_files(tmp, res.r, res.z, fields, n_theta=n_theta, stem="shape")
+        mesh_files.write_mesh_files(tmp, res.r, res.z, fields, n_theta=n_theta, stem="shape")
     return summary
 
 

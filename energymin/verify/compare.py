@@ -36,7 +36,10 @@ from scipy.spatial import cKDTree
 
 from energymin.physics import closed_forms
 from energymin.physics import model
-from energymin.output import io as _io
+from energymin.output.folders import output_file_problem
+from energymin.output.formats import write_json
+from energymin.output.names import PROFILE_FILE, SUMMARY_FILE
+from energymin.output.runs import read_run
 from energymin.output.plot import zoom_radius
 from energymin.scene import Scene, SceneError, load_scene, scene_from_dict
 from energymin.solvers.equilibrium import neck_radius
@@ -381,7 +384,7 @@ def read_profile(path, length_unit=1.0, columns=None, flip_z=False, psi_sign=1, 
     folder = p.is_dir()
     if folder:
         try:
-            run = _io.read_run(p)
+            run = read_run(p)
         except (FileNotFoundError, ValueError, RecursionError, csv.Error) as exc:
             # JSONDecodeError and UnicodeDecodeError are ValueErrors; name the file when
             # the reader's message does not
@@ -390,13 +393,13 @@ def read_profile(path, length_unit=1.0, columns=None, flip_z=False, psi_sign=1, 
                 text = f"{p}: a file of the run folder is not readable ({text})"
             raise CompareInputError(text) from None
         if run.summary.get("scene") is not None and not isinstance(run.summary["scene"], dict):
-            raise CompareInputError(f"{p / _io.SUMMARY_FILE}: 'scene' is not a JSON object")
+            raise CompareInputError(f"{p / SUMMARY_FILE}: 'scene' is not a JSON object")
         scene = run.scene or None
         summary = run.summary
         cols = {k.lower(): numpy.asarray(v, float) for k, v in run.profile.items()}
         for need in ("r", "z"):
             if need not in cols:
-                raise CompareInputError(f"{p / _io.PROFILE_FILE}: missing column {need!r}")
+                raise CompareInputError(f"{p / PROFILE_FILE}: missing column {need!r}")
     else:
         cols = _read_table(source, names)
     r = numpy.asarray(cols["r"], float)
@@ -1168,7 +1171,7 @@ def plot_compare(a, b, path, labels=None, dpi=150):
 # Command line
 # --------------------------------------------------------------------------------------
 def _check_output_path(path, option):
-    problem = _io.output_file_problem(path, figure=option == "--plot")
+    problem = output_file_problem(path, figure=option == "--plot")
     if problem is not None:
         raise CompareInputError(f"{option} {path}: {problem}")
 
@@ -1219,7 +1222,7 @@ def cli(args, out=None, err=None):
         if not bad:
             print(f"within tolerance {args.tolerance:g}", file=out)
     if args.json:
-        _io.write_json(args.json, result)
+        write_json(args.json, result)
     if args.plot:
         plot_compare(pa, pb, args.plot)
     if bad:

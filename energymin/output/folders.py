@@ -1,25 +1,17 @@
-"""Output folders and the file formats of a run.
+"""Output folders: what energymin may write or replace, and writing them safely.
 
 A run writes one folder (see docs / interface: ``summary.json``, ``profile.csv`` and,
 for kinetics runs, ``timeseries.csv`` and ``result.npz``). The folder is written
 atomically with :func:`atomic_output_dir`: readers see either the finished folder or
 none (or the previous run, untouched, if the new one failed).
 
-Output folders (docs/reliability.md): every folder energymin writes carries a marker
-file (:data:`MARKER_FILE`); an existing path is replaced only when it is an energymin
-folder holding nothing else and the caller asked (``overwrite``), by one rule,
-:func:`check_output_dir`, that the command line applies before solving and the
-writer again before writing. One writer at a time per folder (:func:`output_lock`).
-Refusals raise :class:`OutputError` (exit 2 on the command line).
-
-Formats
--------
-* JSON: indent 2, keys in insertion order, numpy scalars and arrays converted to
-  Python, non-finite floats (NaN, +-inf) written as ``null`` (strict JSON).
-* CSV: comma separated, one header line. Floats are written with ``repr``, the
-  shortest string that reads back to the same double, so a write/read round trip is
-  exact to the bit. NaN and ``None`` are written as an empty field and read back as
-  NaN; infinities as ``inf`` / ``-inf``. Booleans are written ``true`` / ``false``.
+Every folder energymin writes carries a marker file
+(:data:`~energymin.output.names.MARKER_FILE`); an existing path is replaced only when
+it is an energymin folder holding nothing else and the caller asked (``overwrite``),
+by one rule, :func:`check_output_dir`, that the command line applies before solving
+and the writer again before writing (docs/reliability.md). One writer at a time per
+folder (:func:`output_lock`). Refusals raise :class:`OutputError` (exit 2 on the
+command line).
 """
 
 from __future__ import annotations
@@ -28,19 +20,16 @@ import contextlib
 import csv
 import errno
 import json
-import math
 import os
 import re
 import secrets
 import shutil
 import socket
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Mapping, Sequence
-
-import numpy as np
+from typing import Iterator
 
 from energymin import __version__
+from energymin.output.formats import read_json, write_json
 from energymin.output.names import (
     CHECKPOINT_FILE, MARKER_FILE, PHASE_MAP_FILE, PROFILE_FILE, RESULT_FILE, SUMMARY_FILE, SWEEP_FILE,
     TIMESERIES_FILE,
@@ -52,13 +41,6 @@ except ImportError:  # Windows: output folders are not locked
     fcntl = None
 
 __all__ = [
-    "PROFILE_COLUMNS",
-    "TIMESERIES_COLUMNS",
-    "SUMMARY_FILE",
-    "PROFILE_FILE",
-    "TIMESERIES_FILE",
-    "RESULT_FILE",
-    "MARKER_FILE",
     "OutputError",
     "folder_info",
     "check_output_dir",
@@ -68,44 +50,12 @@ __all__ = [
     "mark_folder",
     "remove_stale_staging",
     "remove_owned",
-    "scene_differences",
     "writer_record",
     "writer_gone",
     "atomic_output_dir",
-    "to_jsonable",
-    "write_json",
-    "read_json",
-    "write_profile_csv",
-    "read_profile",
-    "write_csv_table",
-    "write_timeseries_csv",
-    "read_csv_table",
-    "SavedRun",
-    "read_run",
+    "output_file_problem",
 ]
 
-#: Columns of profile.csv, in order (one row per node, pole -> edge).
-PROFILE_COLUMNS = ("s", "r", "z", "psi", "H", "C", "phi")
-#: Columns profile.csv must provide; the others may be absent (written empty).
-PROFILE_REQUIRED = ("s", "r", "z")
-#: Columns of timeseries.csv for kinetics runs, in order.
-TIMESERIES_COLUMNS = (
-    "t",
-    "pole_height",
-    "z_max",
-    "phi_pole",
-    "C_pole",
-    "energy",
-    "overhang",
-    "neck_radius",
-    "converged",
-)
-
-
-
-# --------------------------------------------------------------------------------------
-# Output folders: the one rule, the marker, the lock, the atomic writer
-# --------------------------------------------------------------------------------------
 #: Version of the marker's layout.
 MARKER_FORMAT = 1
 #: The kinds of folder, by family: a run folder may replace a run folder only, etc.
@@ -569,33 +519,6 @@ def claim_output_dir(outdir, overwrite=False, kind="run", resume=False) -> Itera
                     os.rmdir(p)
 
 
-def _canonical(obj):
-    """``obj`` as plain JSON values (what a JSON write and read would give back)."""
-    return json.loads(json.dumps(to_jsonable(obj), allow_nan=False))
-
-
-def scene_differences(old: Mapping, new: Mapping, prefix: str = "") -> list[str]:
-    """Where two scene dicts (:func:`energymin.scene.scene_to_dict`) differ.
-
-    Returns
-    -------
-    list of str
-        One ``"dotted.key: old -> new"`` per differing leaf (``absent`` for a missing
-        key or table), sorted; empty when the scenes are the same.
-    """
-    old, new = _canonical(old), _canonical(new)
-    out = []
-    for key in sorted(set(old) | set(new)):
-        a, b = old.get(key, "absent"), new.get(key, "absent")
-        dotted = f"{prefix}{key}"
-        if isinstance(a, dict) and isinstance(b, dict):
-            out.extend(scene_differences(a, b, dotted + "."))
-        elif a != b:
-            out.append(f"{dotted}: {json.dumps(a) if a != 'absent' else a} -> "
-                       f"{json.dumps(b) if b != 'absent' else b}")
-    return out
-
-
 def _make_sibling_dir(parent: Path, name: str, tag: str) -> Path:
     """Create a new, empty directory ``parent/.<name>.<tag>-<random>`` (respects umask)."""
     for _ in range(100):
@@ -708,318 +631,3 @@ def output_file_problem(path, figure=False) -> str | None:
             return (f"a figure file name must end in one of .{', .'.join(formats)} "
                     f"(got {p.suffix or 'no suffix'})")
     return None
-
-
-# --------------------------------------------------------------------------------------
-# JSON
-# --------------------------------------------------------------------------------------
-def to_jsonable(obj: Any) -> Any:
-    """Convert ``obj`` to plain JSON types.
-
-    numpy scalars/arrays -> Python numbers/lists, tuples/sets -> lists, Paths -> str,
-    non-finite floats -> None. Mapping keys are converted to str.
-    """
-    if obj is None or isinstance(obj, (bool, str)):
-        return obj
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    if isinstance(obj, np.ndarray):
-        return [to_jsonable(v) for v in obj.tolist()] if obj.ndim else to_jsonable(obj.item())
-    if isinstance(obj, Mapping):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, set, frozenset)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, os.PathLike):
-        return os.fspath(obj)
-    if isinstance(obj, complex):
-        raise TypeError(f"cannot write complex number {obj!r} to JSON")
-    if hasattr(obj, "item") and callable(obj.item):  # other numpy-like scalars
-        return to_jsonable(obj.item())
-    raise TypeError(f"object of type {type(obj).__name__} is not JSON serialisable")
-
-
-def write_json(path: str | os.PathLike, obj: Any) -> Path:
-    """Write ``obj`` as pretty JSON (indent 2, keys in insertion order) to ``path``."""
-    path = Path(path)
-    text = json.dumps(to_jsonable(obj), indent=2, sort_keys=False, allow_nan=False)
-    path.write_text(text + "\n", encoding="utf-8")
-    return path
-
-
-def read_json(path: str | os.PathLike) -> Any:
-    """Read a JSON file (``null`` stays ``None``)."""
-    with open(path, encoding="utf-8") as fh:
-        return json.load(fh)
-
-
-# --------------------------------------------------------------------------------------
-# CSV cells
-# --------------------------------------------------------------------------------------
-def _format_cell(value: Any) -> str:
-    """One CSV cell: exact floats (repr), empty for None/NaN, true/false for bools."""
-    if value is None:
-        return ""
-    if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        x = float(value)
-        if math.isnan(x):
-            return ""
-        return repr(x)  # shortest round-trip repr: 'inf', '-inf', '-0.0', '1e-05', ...
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        return _format_cell(value.item())
-    return str(value)
-
-
-_TRUE = {"true"}
-_FALSE = {"false"}
-
-
-def _parse_column(values: Sequence[str]) -> np.ndarray:
-    """Type a column of CSV strings.
-
-    All cells int literals (no empty cells) -> int array; all true/false -> bool
-    array (float 1/0/NaN if some cells are empty); all numeric or empty -> float
-    array with NaN for empty cells; anything else -> str array.
-    """
-    stripped = [v.strip() for v in values]
-    nonempty = [v for v in stripped if v != ""]
-    has_empty = len(nonempty) != len(stripped)
-    if not nonempty:
-        return np.full(len(stripped), np.nan)
-    low = [v.lower() for v in nonempty]
-    if all(v in _TRUE or v in _FALSE for v in low):
-        if not has_empty:
-            return np.array([v.lower() in _TRUE for v in stripped], dtype=bool)
-        return np.array(
-            [np.nan if v == "" else (1.0 if v.lower() in _TRUE else 0.0) for v in stripped]
-        )
-    if not has_empty:
-        try:
-            return np.array([int(v) for v in stripped], dtype=np.int64)
-        except (ValueError, OverflowError):
-            pass
-    try:
-        return np.array([np.nan if v == "" else float(v) for v in stripped], dtype=float)
-    except ValueError:
-        return np.array(values, dtype=str)
-
-
-def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
-    with open(path, newline="", encoding="utf-8") as fh:
-        reader = csv.reader(fh)
-        try:
-            header = next(reader)
-        except StopIteration:
-            raise ValueError(f"{path}: empty CSV file (no header)") from None
-        header = [h.strip() for h in header]
-        rows = []
-        for lineno, row in enumerate(reader, start=2):
-            if not row:
-                continue  # tolerate a trailing blank line
-            if len(row) != len(header):
-                raise ValueError(
-                    f"{path}, line {lineno}: {len(row)} fields, header has {len(header)}"
-                )
-            rows.append(row)
-    if len(set(header)) != len(header):
-        raise ValueError(f"{path}: duplicate column names in header {header}")
-    return header, rows
-
-
-# --------------------------------------------------------------------------------------
-# Profile table
-# --------------------------------------------------------------------------------------
-def write_profile_csv(
-    path: str | os.PathLike, columns: Mapping[str, Any]
-) -> Path:
-    """Write profile.csv: header ``s,r,z,psi,H,C,phi``, one row per node pole -> edge.
-
-    ``columns`` maps names to (n,) arrays. ``s``, ``r`` and ``z`` are required; any other
-    column of :data:`PROFILE_COLUMNS` that is missing or ``None`` (typically ``phi``
-    without linkers) is written as empty fields. Columns not in PROFILE_COLUMNS are
-    appended after the standard ones, in the order given. Values are written exactly
-    (shortest round-trip repr); NaN is written as an empty field.
-    """
-    path = Path(path)
-    missing = [c for c in PROFILE_REQUIRED if columns.get(c) is None]
-    if missing:
-        raise ValueError(f"profile for {path}: missing required column(s) {missing}")
-    names = list(PROFILE_COLUMNS) + [c for c in columns if c not in PROFILE_COLUMNS]
-    n = None
-    data: dict[str, np.ndarray | None] = {}
-    for name in names:
-        col = columns.get(name)
-        if col is None:
-            data[name] = None
-            continue
-        arr = np.asarray(col, dtype=float)
-        if arr.ndim != 1:
-            raise ValueError(f"profile column {name!r} must be 1-D, got shape {arr.shape}")
-        if n is None:
-            n = arr.shape[0]
-        elif arr.shape[0] != n:
-            raise ValueError(
-                f"profile column {name!r} has {arr.shape[0]} values, expected {n}"
-            )
-        data[name] = arr
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.writer(fh, lineterminator="\n")
-        writer.writerow(names)
-        for i in range(n or 0):
-            writer.writerow(
-                ["" if data[c] is None else _format_cell(data[c][i]) for c in names]
-            )
-    return path
-
-
-def read_profile(path: str | os.PathLike) -> dict[str, np.ndarray]:
-    """Read profile.csv into a dict of name -> (n,) float arrays.
-
-    Every column of the file is returned (so all of PROFILE_COLUMNS for a file written
-    by :func:`write_profile_csv`). Empty fields read as NaN: a profile without linkers
-    has ``phi`` present as an all-NaN array (test with ``np.isnan(p["phi"]).all()``).
-    Raises ValueError if ``s``, ``r`` or ``z`` is missing or a value is not a number.
-    """
-    path = Path(path)
-    header, rows = _read_csv(path)
-    missing = [c for c in PROFILE_REQUIRED if c not in header]
-    if missing:
-        raise ValueError(f"{path}: not a profile table, missing column(s) {missing}")
-    out: dict[str, np.ndarray] = {}
-    for j, name in enumerate(header):
-        try:
-            out[name] = np.array(
-                [np.nan if row[j].strip() == "" else float(row[j]) for row in rows],
-                dtype=float,
-            )
-        except ValueError as exc:
-            raise ValueError(f"{path}: column {name!r}: {exc}") from None
-    return out
-
-
-# --------------------------------------------------------------------------------------
-# Generic tables (timeseries.csv, sweep.csv)
-# --------------------------------------------------------------------------------------
-def write_csv_table(
-    path: str | os.PathLike,
-    rows: Iterable[Mapping[str, Any]],
-    columns: Sequence[str] | None = None,
-) -> Path:
-    """Write a list of row dicts as CSV.
-
-    ``columns`` fixes the column order; a row key not in ``columns`` is an error, a
-    missing key (or None/NaN) is an empty field. With ``columns=None`` the columns are
-    the union of the rows' keys in first-seen order. Cells are formatted as described
-    in the module docstring (exact floats, true/false, empty for missing).
-    """
-    path = Path(path)
-    rows = list(rows)
-    if columns is None:
-        cols: list[str] = []
-        for row in rows:
-            cols.extend(k for k in row if k not in cols)
-    else:
-        cols = list(columns)
-        known = set(cols)
-        for i, row in enumerate(rows):
-            extra = [k for k in row if k not in known]
-            if extra:
-                raise ValueError(
-                    f"{path}: row {i} has keys {extra} not among the columns {cols}"
-                )
-    if len(set(cols)) != len(cols):
-        raise ValueError(f"{path}: duplicate column names {cols}")
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.writer(fh, lineterminator="\n")
-        writer.writerow(cols)
-        for row in rows:
-            writer.writerow([_format_cell(row.get(c)) for c in cols])
-    return path
-
-
-def write_timeseries_csv(
-    path: str | os.PathLike,
-    rows: Iterable[Mapping[str, Any]],
-    columns: Sequence[str] | None = None,
-) -> Path:
-    """Write timeseries.csv (one row dict per step).
-
-    ``columns=None`` means :data:`TIMESERIES_COLUMNS` followed by any other keys the
-    rows carry (first-seen order). See :func:`write_csv_table`.
-    """
-    rows = list(rows)
-    if columns is None:
-        cols = list(TIMESERIES_COLUMNS)
-        for row in rows:
-            cols.extend(k for k in row if k not in cols)
-        columns = cols
-    return write_csv_table(path, rows, columns)
-
-
-def read_csv_table(path: str | os.PathLike) -> dict[str, np.ndarray]:
-    """Read a CSV table into a dict of column name -> array (header order).
-
-    Column types are inferred: int (all cells int literals), bool (all true/false;
-    float 1/0/NaN if some cells are empty), float (numbers, empty -> NaN), else str.
-    """
-    path = Path(path)
-    header, rows = _read_csv(path)
-    return {name: _parse_column([row[j] for row in rows]) for j, name in enumerate(header)}
-
-
-# --------------------------------------------------------------------------------------
-# Reading a finished run
-# --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class SavedRun:
-    """A finished run folder as read back from disk by :func:`read_run`."""
-
-    path: Path
-    summary: dict
-    profile: dict  # name -> (n,) float arrays, see read_profile
-    timeseries: dict | None = None  # column -> array, when timeseries.csv exists
-
-    @property
-    def scene(self) -> dict:
-        """The scene dict stored in summary.json (empty dict if absent)."""
-        return self.summary.get("scene") or {}
-
-    @property
-    def name(self) -> str:
-        """The scene's name, or the folder name."""
-        return str(self.scene.get("name") or self.path.name)
-
-    @property
-    def converged(self) -> bool | None:
-        return self.summary.get("converged")
-
-
-def read_run(outdir: str | os.PathLike) -> SavedRun:
-    """Load summary.json, profile.csv (and timeseries.csv if present) of a run folder.
-
-    Raises FileNotFoundError naming the folder when it does not exist or is not a run
-    folder (summary.json or profile.csv missing).
-    """
-    outdir = Path(outdir)
-    if not outdir.is_dir():
-        raise FileNotFoundError(f"run folder {outdir} does not exist or is not a folder")
-    missing = [f for f in (SUMMARY_FILE, PROFILE_FILE) if not (outdir / f).is_file()]
-    if missing:
-        raise FileNotFoundError(
-            f"{outdir} is not an energymin run folder: missing {', '.join(missing)}"
-        )
-    summary = read_json(outdir / SUMMARY_FILE)
-    if not isinstance(summary, dict):
-        raise ValueError(f"{outdir / SUMMARY_FILE}: expected a JSON object")
-    profile = read_profile(outdir / PROFILE_FILE)
-    ts_path = outdir / TIMESERIES_FILE
-    timeseries = read_csv_table(ts_path) if ts_path.is_file() else None
-    return SavedRun(path=outdir, summary=summary, profile=profile, timeseries=timeseries)
