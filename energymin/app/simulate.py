@@ -440,7 +440,7 @@ def _initial_state(scene):
     return state, eq
 
 
-def simulate(scene, workdir, resume=False, progress=True, on_step=None):
+def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_from=None):
     """Run the kinetics of a scene with a ``[time]`` table.
 
     Parameters
@@ -457,6 +457,11 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
         Show a progress line on a terminal.
     on_step : callable, optional
         Called as ``on_step(state, row)`` after every step (tests use it).
+    resume_from : energymin.output.checkpoint.State, optional
+        The state of the checkpoint in ``workdir``, already read and checked
+        (:func:`energymin.output.checkpoint.load_checkpoint`; :func:`run_kinetics`
+        passes what :func:`energymin.output.checkpoint.prepare_work_folder` read):
+        continued without reading the file again, whatever ``resume``.
 
     Returns
     -------
@@ -468,8 +473,10 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None):
         work.mkdir(parents=True, exist_ok=True)
         folders.mark_folder(work, "partial")
     tm = scene.time
-    if resume and (work / CHECKPOINT_FILE).exists():
+    state = resume_from
+    if state is None and resume and (work / CHECKPOINT_FILE).exists():
         state = load_checkpoint(work, scene)
+    if state is not None:
         clean_work_folder(work)
         eq = _equilibrate(scene, state, state.phi, state.ps, x0=state.x, dt0=state.dt_grid)
     else:
@@ -556,8 +563,8 @@ def run_kinetics(scene, outdir, resume=False, progress=True, overwrite=False):
     outdir = Path(outdir)
     work = work_folder(outdir)
     with folders.claim_output_dir(outdir, overwrite=overwrite, kind="kinetics"):
-        resume = prepare_work_folder(work, scene, resume, overwrite)
-        run = simulate(scene, work, resume=resume, progress=progress)
+        start = prepare_work_folder(work, scene, resume, overwrite)
+        run = simulate(scene, work, progress=progress, resume_from=start)
         summary = write_kinetics_run(run, outdir, overwrite=overwrite)
         folders.remove_owned(work)
     return run, summary

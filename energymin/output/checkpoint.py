@@ -252,29 +252,46 @@ def clean_work_folder(work):
 def prepare_work_folder(work, scene, resume, overwrite):
     """Apply the rules for an existing work folder before anything is computed.
 
-    Returns whether to resume. Raises :class:`energymin.output.folders.OutputError` (a
-    folder that is not energymin's; an unfinished run without ``resume`` or
-    ``overwrite``) or :class:`CheckpointError` (``resume`` against a checkpoint that
-    cannot be resumed).
+    Parameters
+    ----------
+    work : pathlib.Path
+        The work folder (:func:`work_folder`); it may not exist.
+    scene : Scene
+    resume, overwrite : bool
+        The user asked to continue (``--resume``) or to discard (``--overwrite``) an
+        unfinished run.
+
+    Returns
+    -------
+    State or None
+        The state to resume from (the checkpoint read once, and checked against
+        ``scene``), or None to start afresh.
+
+    Raises
+    ------
+    energymin.output.folders.OutputError
+        A folder that is not energymin's; an unfinished run without ``resume`` or
+        ``overwrite``.
+    CheckpointError
+        ``resume`` against a checkpoint that cannot be resumed.
     """
     if not os.path.lexists(work):
-        return False
+        return None
     info = folders.folder_info(work)
     if info is None or info["family"] != "partial":
         raise folders.OutputError(work, "exists but is not an energymin work folder; energymin uses it for "
                                         "its checkpoints and will not touch it",
                                   "move it away or choose another -o")
     if not (work / CHECKPOINT_FILE).exists():
-        return False  # killed before its first checkpoint: nothing to lose
+        return None  # killed before its first checkpoint: nothing to lose
     if resume:
-        load_checkpoint(work, scene)  # raises when it cannot be resumed
-        return True
+        return load_checkpoint(work, scene)  # raises when it cannot be resumed
     if overwrite:
         left = folders.remove_owned(work)
         if left:
             raise folders.OutputError(work, f"holds files energymin did not write ({', '.join(left)})",
                                       "move them out; the checkpoint was discarded")
-        return False
+        return None
     try:
         state, _ = read_checkpoint(work)
         where = f" (checkpoint at step {state.step}, t = {state.t:g} s)"
