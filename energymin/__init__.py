@@ -38,7 +38,7 @@ _PUBLIC = {
     # output folders, as the command line writes and reads them
     "run_scene": ("energymin.app.run", "run_scene"),
     "run_kinetics": ("energymin.app.simulate", "run_kinetics"),
-    "read_run": ("energymin.output.io", "read_run"),
+    "read_run": ("energymin.output.runs", "read_run"),
     # comparing profiles
     "compare": ("energymin.verify.compare", "compare_runs"),
     "read_profile": ("energymin.verify.profile_files", "read_profile"),

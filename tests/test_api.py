@@ -15,7 +15,8 @@ import pytest
 
 import energymin
 from energymin.app.run import write_run
-from energymin.output import io
+from energymin.output import formats
+from energymin.output.names import PROFILE_FILE, TIMESERIES_FILE
 from energymin.scene import accuracy
 
 from conftest import ROOT, load_script
@@ -127,7 +128,7 @@ def test_equilibrium_to_frame_is_profile_csv(tether, tmp_path):
     pytest.importorskip("pandas")
     _, eq = tether
     write_run(eq, tmp_path / "out")  # the command line's writer
-    written = io.read_profile(tmp_path / "out" / io.PROFILE_FILE)
+    written = formats.read_profile(tmp_path / "out" / PROFILE_FILE)
     frame = eq.to_frame()
     assert tuple(frame.columns) == PROFILE_COLUMNS
     for name in PROFILE_COLUMNS:
@@ -166,7 +167,7 @@ def test_simulate_needs_no_work_folder_and_its_frame_is_timeseries_csv(tmp_path,
     assert d["final"]["pole_height"] == run.final.pole_height == d["timeseries"]["pole_height"][-1]
     # the same scene through the command line's writer: the same time series, to the bit
     energymin.run_kinetics(scene, tmp_path / "out", progress=False)
-    written = io.read_csv_table(tmp_path / "out" / io.TIMESERIES_FILE)
+    written = formats.read_csv_table(tmp_path / "out" / TIMESERIES_FILE)
     for name in ("t", "pole_height", "z_max", "phi_pole", "energy"):
         numpy.testing.assert_array_equal(d["timeseries"][name], written[name])
     # under a constant pull the linkers at the pole let go and the pole rises

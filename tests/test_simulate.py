@@ -11,11 +11,13 @@ from pathlib import Path
 import numpy
 import pytest
 
-from energymin.output import io
+from energymin.output import formats
 from energymin.scene import scene_from_dict, with_changes
 from energymin.app import simulate as simulate_module
 from energymin.solvers.equilibrium import solve
-from energymin.app.simulate import CHECKPOINT, run_kinetics, self_touching, simulate
+from energymin.app.simulate import run_kinetics, self_touching, simulate
+from energymin.output.checkpoint import State
+from energymin.output.names import CHECKPOINT_FILE as CHECKPOINT
 
 BASE = {
     "name": "kinetics",
@@ -53,7 +55,7 @@ checkpoint_every = 2
 def test_time_series_is_physical(tmp_path):
     scene = scene_from_dict(BASE)
     run, summary = run_kinetics(scene, tmp_path / "out", progress=False)
-    ts = io.read_csv_table(tmp_path / "out" / "timeseries.csv")
+    ts = formats.read_csv_table(tmp_path / "out" / "timeseries.csv")
     assert list(ts["step"]) == list(range(9))
     assert numpy.allclose(ts["t"], 2.0 * numpy.arange(9))
     assert numpy.all(ts["converged"])
@@ -120,8 +122,8 @@ def test_resume_after_sigkill_equals_uninterrupted(tmp_path):
     assert at_step <= killed_at < 20
     res = subprocess.run(cmd + ["-o", str(out), "--resume"], env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
-    a = io.read_csv_table(tmp_path / "ref" / "timeseries.csv")
-    b = io.read_csv_table(out / "timeseries.csv")
+    a = formats.read_csv_table(tmp_path / "ref" / "timeseries.csv")
+    b = formats.read_csv_table(out / "timeseries.csv")
     assert list(a["step"]) == list(b["step"]) == list(range(21))
     for col in ("t", "pole_height", "z_max", "phi_pole", "energy"):
         numpy.testing.assert_allclose(b[col], a[col], rtol=1e-9, err_msg=col)
@@ -201,7 +203,7 @@ def test_warm_start_gradient_of_a_pressure_region_is_the_minimisers(edge):
     })
     eq = solve(scene)
     assert eq.converged, eq.message
-    state = simulate_module.State(step=0, t=0.0, x=eq.x, dt_grid=eq.problem.dt, multiplier=0.0,
+    state = State(step=0, t=0.0, x=eq.x, dt_grid=eq.problem.dt, multiplier=0.0,
                                   a_material=eq.profile.a_node, phi=None, ps=None, rng_state=None)
     g0 = simulate_module._warm_start_gradient(scene, state, eq, None, None)
     assert g0 <= scene.solver.gtol
@@ -264,7 +266,7 @@ def test_runaway_above_the_barrier_stops_with_its_cause(tmp_path):
     assert ev["runaway_t"] is not None and ev["runaway_t"] == ev["stop_t"] < 600.0
     assert ev["stop_reason"] == ev["runaway"] and ev["runaway"].startswith("runaway: the 12 pN force")
     assert summary["converged"] is False
-    ts = io.read_csv_table(out / "timeseries.csv")
+    ts = formats.read_csv_table(out / "timeseries.csv")
     assert list(ts["event"]).count("runaway") == 1 and ts["event"][-1] == "runaway"
     # What the check saw: the pole linkers gone, the pole rising step after step.
     assert ts["phi_pole"][-1] < 0.01

@@ -99,7 +99,7 @@ def sweep(source, outdir, workers=None, scheduler=None, progress=True, overwrite
     SweepError
         A sweep file that cannot be used (naming the file, the point and the key).
     OutputError
-        ``outdir`` may not be used (:func:`energymin.output.io.check_output_dir`).
+        ``outdir`` may not be used (:func:`energymin.output.folders.check_output_dir`).
     """
     if not isinstance(source, sweeps.Sweep):
         source = sweeps.load_sweep(source)

@@ -39,7 +39,9 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from energymin.output import io as _io
+from energymin.output.formats import read_csv_table, read_json, read_profile
+from energymin.output.runs import SavedRun
+from energymin.output.names import PROFILE_FILE, RESULT_FILE, SUMMARY_FILE, TIMESERIES_FILE
 from energymin.output import style
 from energymin.output.names import SWEEP_FILE
 from energymin.scene import scene_to_dict
@@ -100,7 +102,7 @@ class PlotInputError(ValueError):
 
 def _read_json_checked(path: Path):
     try:
-        return _io.read_json(path)
+        return read_json(path)
     except (ValueError, RecursionError) as exc:  # JSONDecodeError, UnicodeDecodeError
         text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise PlotInputError(f"{path}: not a readable JSON file ({text})") from None
@@ -121,10 +123,10 @@ def _numbers(path: Path, table: Mapping[str, Any], name: str, finite: bool) -> n
     return col
 
 
-def read_run_checked(outdir: str | os.PathLike) -> _io.SavedRun:
+def read_run_checked(outdir: str | os.PathLike) -> SavedRun:
     """Read a run folder for drawing, checking every file a figure uses.
 
-    Like :func:`energymin.output.io.read_run`, but a missing, truncated or garbled
+    Like :func:`energymin.output.runs.read_run`, but a missing, truncated or garbled
     summary.json, profile.csv, timeseries.csv or result.npz raises
     :class:`PlotInputError` naming the file and what is wrong, before any
     figure is drawn.
@@ -136,23 +138,23 @@ def read_run_checked(outdir: str | os.PathLike) -> _io.SavedRun:
 
     Returns
     -------
-    energymin.output.io.SavedRun
+    energymin.output.runs.SavedRun
     """
     outdir = Path(outdir)
     if not outdir.is_dir():
         raise PlotInputError(f"{outdir}: no such run folder")
-    missing = [f for f in (_io.SUMMARY_FILE, _io.PROFILE_FILE) if not (outdir / f).is_file()]
+    missing = [f for f in (SUMMARY_FILE, PROFILE_FILE) if not (outdir / f).is_file()]
     if missing:
         raise PlotInputError(f"{outdir}: not an energymin run folder (missing {', '.join(missing)})")
-    summary = _read_json_checked(outdir / _io.SUMMARY_FILE)
+    summary = _read_json_checked(outdir / SUMMARY_FILE)
     if not isinstance(summary, dict):
-        raise PlotInputError(f"{outdir / _io.SUMMARY_FILE}: expected a JSON object")
+        raise PlotInputError(f"{outdir / SUMMARY_FILE}: expected a JSON object")
     for key in ("scene", "events"):
         if summary.get(key) is not None and not isinstance(summary[key], dict):
-            raise PlotInputError(f"{outdir / _io.SUMMARY_FILE}: {key!r} is not a JSON object")
-    path = outdir / _io.PROFILE_FILE
+            raise PlotInputError(f"{outdir / SUMMARY_FILE}: {key!r} is not a JSON object")
+    path = outdir / PROFILE_FILE
     try:
-        profile = _io.read_profile(path)
+        profile = read_profile(path)
     except (ValueError, csv_error()) as exc:
         raise PlotInputError(f"{path}: not a readable profile table ({exc})".replace(f"({path}: ", "(")) from None
     for name in ("s", "r", "z"):
@@ -160,10 +162,10 @@ def read_run_checked(outdir: str | os.PathLike) -> _io.SavedRun:
     if profile["r"].size < 2:
         raise PlotInputError(f"{path}: {profile['r'].size} rows; a profile needs at least 2 nodes")
     timeseries = None
-    path = outdir / _io.TIMESERIES_FILE
+    path = outdir / TIMESERIES_FILE
     if path.is_file():
         try:
-            timeseries = _io.read_csv_table(path)
+            timeseries = read_csv_table(path)
         except (ValueError, csv_error()) as exc:
             raise PlotInputError(f"{path}: not a readable table ({exc})".replace(f"({path}: ", "(")) from None
         _numbers(path, timeseries, "t", finite=True)
@@ -171,9 +173,9 @@ def read_run_checked(outdir: str | os.PathLike) -> _io.SavedRun:
             _numbers(path, timeseries, name, finite=False)
         if timeseries["t"].size == 0:
             raise PlotInputError(f"{path}: no rows")
-    if (outdir / _io.RESULT_FILE).exists():
+    if (outdir / RESULT_FILE).exists():
         load_shapes(outdir)  # checked here, drawn later
-    return _io.SavedRun(path=outdir, summary=summary, profile=profile, timeseries=timeseries)
+    return SavedRun(path=outdir, summary=summary, profile=profile, timeseries=timeseries)
 
 
 def csv_error():
@@ -239,7 +241,7 @@ def as_drawable(result) -> Drawable:
     ----------
     result : str, os.PathLike, SavedRun, Equilibrium, kinetics Run or mapping
         A run folder (read with :func:`read_run_checked`); an
-        :class:`energymin.output.io.SavedRun`; an Equilibrium of
+        :class:`energymin.output.runs.SavedRun`; an Equilibrium of
         :func:`energymin.solve` (``.profile.r``, ``.profile.z`` ..., ``.C``,
         ``.phi``, ``.scene``); a kinetics Run of :func:`energymin.simulate`
         (its ``.final`` equilibrium, ``.stop_reason``); or a dict of (n,)
@@ -810,7 +812,7 @@ def load_shapes(outdir: str | os.PathLike) -> list[dict]:
     as a kinetics run writes it (truncated, garbled, keys or shapes missing).
     """
 
-    path = Path(outdir) / _io.RESULT_FILE
+    path = Path(outdir) / RESULT_FILE
     cols = ("s", "r", "z", "psi", "H", "C", "phi")
     try:
         with np.load(path, allow_pickle=False) as f:
@@ -971,7 +973,7 @@ def shapes_figure(result, events=None) -> Figure:
     d = None
     if isinstance(result, (str, os.PathLike)):
         result = read_run_checked(result)
-    if isinstance(result, _io.SavedRun):
+    if isinstance(result, SavedRun):
         d, shapes = as_drawable(result), load_shapes(result.path)
     elif hasattr(result, "state"):
         d, shapes = as_drawable(result), _shapes_of(result)
@@ -1051,7 +1053,7 @@ def plot_kinetics(outdir, run=None, dpi=style.DPI) -> list[Path]:
     outdir = Path(outdir)
     run = run if run is not None else read_run_checked(outdir)
     paths = [_save(timecourse_figure(run), outdir / "timecourse.png", dpi)]
-    if (outdir / _io.RESULT_FILE).exists():
+    if (outdir / RESULT_FILE).exists():
         paths.append(_save(shapes_figure(run), outdir / "shapes.png", dpi))
     return paths
 
@@ -1117,7 +1119,7 @@ def phase_map_figure(outdir: str | os.PathLike, x: str | None = None, y: str | N
     outdir = Path(outdir)
     path = outdir / SWEEP_FILE
     try:
-        table = _io.read_csv_table(path)
+        table = read_csv_table(path)
     except (ValueError, csv_error()) as exc:  # UnicodeDecodeError too
         raise PlotInputError(f"{path}: not a readable sweep table ({exc})".replace(f"({path}: ", "(")) from None
     names = list(table)

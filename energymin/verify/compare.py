@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy
 
-from energymin.output import io as _io
+from energymin.output.formats import write_json
 from energymin.output.plot import zoom_radius
 from energymin.physics.profile import angles_from_points
 from energymin.scene import SceneError, load_scene, scene_from_dict
@@ -323,7 +323,7 @@ def cli(args, out=None, err=None):
         if not bad:
             print(f"within tolerance {args.tolerance:g}", file=out)
     if args.json:
-        _io.write_json(args.json, result)
+        write_json(args.json, result)
     if args.plot:
         plot_compare(pa, pb, args.plot)
     if bad:

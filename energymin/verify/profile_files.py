@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy
 
-from energymin.output import io as _io
+from energymin.output.runs import read_run
+from energymin.output.names import PROFILE_FILE, SUMMARY_FILE
 
 __all__ = [
     "CompareInputError",
@@ -347,7 +348,7 @@ def read_profile(path, length_unit=1.0, columns=None, flip_z=False, psi_sign=1, 
     folder = p.is_dir()
     if folder:
         try:
-            run = _io.read_run(p)
+            run = read_run(p)
         except (FileNotFoundError, ValueError, RecursionError, csv.Error) as exc:
             # JSONDecodeError and UnicodeDecodeError are ValueErrors; name the file when
             # the reader's message does not
@@ -356,13 +357,13 @@ def read_profile(path, length_unit=1.0, columns=None, flip_z=False, psi_sign=1, 
                 text = f"{p}: a file of the run folder is not readable ({text})"
             raise CompareInputError(text) from None
         if run.summary.get("scene") is not None and not isinstance(run.summary["scene"], dict):
-            raise CompareInputError(f"{p / _io.SUMMARY_FILE}: 'scene' is not a JSON object")
+            raise CompareInputError(f"{p / SUMMARY_FILE}: 'scene' is not a JSON object")
         scene = run.scene or None
         summary = run.summary
         cols = {k.lower(): numpy.asarray(v, float) for k, v in run.profile.items()}
         for need in ("r", "z"):
             if need not in cols:
-                raise CompareInputError(f"{p / _io.PROFILE_FILE}: missing column {need!r}")
+                raise CompareInputError(f"{p / PROFILE_FILE}: missing column {need!r}")
     else:
         cols = _read_table(source, names)
     r = numpy.asarray(cols["r"], float)
