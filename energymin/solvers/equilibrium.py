@@ -46,6 +46,8 @@ from energymin.solvers.problem import Problem
 from energymin.physics.profile import self_intersections
 from energymin.physics.terms import pressure as pressure_term
 from energymin.physics.units import KBT
+from energymin.scene import scene_to_dict
+from energymin.solvers import records
 
 __all__ = ["Equilibrium", "solve", "solve_on_grid", "stage_nodes", "PHI_TOL", "POLE_TOL"]
 
@@ -104,7 +106,12 @@ class Equilibrium:
     linker_iterations : int or None
         Fixed-point iterations of the linker steady state (last stage).
     pole_iterations : int or None
-        Multiplier updates of pole-height control (last stage).
+        Minimisations, each followed by a multiplier update, that
+        pole-height control needed in the last stage (linker and ring
+        iterations included): in each pole loop, those up to the one after
+        which the pole sat at its height for good.  Under the seed's edge
+        condition the same loop may minimise on to place the edge radius
+        with the pole in place; those count in ``edge_iterations`` only.
     edge_iterations : int or None
         Minimisations of the edge-radius root find of the seed's edge
         condition (``membrane.edge = "paper"``) in the last stage, all
@@ -171,6 +178,71 @@ class Equilibrium:
         """Edge radius over the flat patch radius sqrt(area / pi)."""
         return _edge_fraction(self.scene, self.profile)
 
+    def to_dict(self):
+        """The numbers of this equilibrium as plain Python values (:mod:`energymin.solvers.records`).
+
+        Returns
+        -------
+        dict
+            The keys of summary.json that need no revolved mesh, with the
+            same meaning: "converged", "message", "nodes", "iterations",
+            "evaluations", "hessian_products", "scaled_gradient",
+            "wall_time_s" (s), "energy" (pN nm per term and "total"),
+            "pole_height", "z_max" (nm), "pole_force" (pN or None),
+            "phi_pole", "area" (nm^2), "volume" (nm^3), "edge_radius" (nm),
+            "overhang", "crosses_itself", "edge_fraction", "neck_radius" (nm
+            or None), "linker_iterations", "pole_iterations",
+            "edge_iterations", "stages", "scene" (as
+            :func:`energymin.scene.scene_to_dict` writes it); and "profile":
+            the columns of profile.csv, each a list of n+1 floats from the
+            pole to the edge: "s", "r", "z" (nm), "psi" (rad), "H", "C"
+            (1/nm), "phi" (None without linkers).
+        """
+        p = self.profile
+        return records.plain({
+            "converged": self.converged,
+            "message": self.message,
+            "nodes": self.nodes,
+            "iterations": self.iterations,
+            "evaluations": self.evaluations,
+            "hessian_products": self.hessian_products,
+            "scaled_gradient": self.scaled_gradient,
+            "wall_time_s": self.wall_time_s,
+            "energy": self.energy,
+            "pole_height": self.pole_height,
+            "z_max": self.z_max,
+            "pole_force": self.pole_force,
+            "phi_pole": None if self.phi is None else self.phi[0],
+            "area": p.area,
+            "volume": p.volume,
+            "edge_radius": p.r[-1],
+            "overhang": self.overhang,
+            "crosses_itself": self.crosses_itself,
+            "edge_fraction": self.edge_fraction,
+            "neck_radius": self.neck_radius,
+            "linker_iterations": self.linker_iterations,
+            "pole_iterations": self.pole_iterations,
+            "edge_iterations": self.edge_iterations,
+            "stages": self.stages,
+            "scene": scene_to_dict(self.scene),
+            "profile": {**self._profile_columns(), "phi": self.phi},
+        })
+
+    def to_frame(self):
+        """The profile as a pandas DataFrame: one row per node, pole first.
+
+        Columns s, r, z (nm), psi (rad), H, C (1/nm), phi (NaN without
+        linkers), as in profile.csv.  Needs the pandas extra
+        (``pip install 'energymin[pandas]'``; ImportError naming it otherwise).
+        """
+        return records.data_frame(self._profile_columns())
+
+    def _profile_columns(self):
+        """The columns of profile.csv, name -> (n+1,) float, pole first (phi NaN without linkers)."""
+        p = self.profile
+        phi = self.phi if self.phi is not None else numpy.full(p.r.shape, numpy.nan)
+        return {"s": p.s, "r": p.r, "z": p.z, "psi": p.psi_node, "H": p.H, "C": self.C, "phi": phi}
+
 
 def neck_radius(r, psi):
     """Radius at the first local minimum of r after the first overhang.
@@ -234,6 +306,8 @@ class _Tally:
     #: between the linker iterations and the stages; None for "frame".
     edge: object = None
     edge_iterations: int = 0
+    #: (radius nm, area gap nm^2, tolerance nm^2) of the last clamped solve
+    #: when the root find ended unplaced; None otherwise.
     edge_failed: object = None
 
     def budget(self, maxiter):
@@ -307,6 +381,7 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
     placed = edge is None
     inner = gtol
     tally.edge_failed = None
+    unheld = -1  # the last minimisation after which the pole was off its height
     for k in range(MAX_OUTER):
         prob = _make_problem(scene, dt, phi, multiplier, mu, coat, ring, None if edge is None else edge.radius)
         m = minimize(prob, x, inner, tally.budget(s.maxiter), s.history, precondition=s.precondition,
@@ -319,8 +394,9 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
         if pole:
             gap = float(p.pole_height - h)
             multiplier = multiplier - mu * gap
-            tally.pole_iterations = k + 1
             held = abs(gap) <= max(POLE_TOL, gtol) * abs(h)
+            if not held:
+                unheld = k
             if m.iterations == 0 and not held:
                 # The multiplier moved too little to register at this tolerance:
                 # solve more tightly, or the loop would stand still.
@@ -338,8 +414,14 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
             break
         if tally.spent(s.maxiter):
             break
+    if pole:
+        # The pole height's own count: the minimisations up to the one after
+        # which it was held for good; the edge root find may go on minimising
+        # with the pole in place (those count in edge_iterations only).
+        tally.pole_iterations += min(k + 1, unheld + 2)
     if not placed:
-        tally.edge_failed = (gap_area, tol)
+        # the radius solved last (edge.radius has moved on to the next try)
+        tally.edge_failed = (prob.edge_radius, gap_area, tol)
     # Re-solve is not needed: the multiplier after the update is the
     # derivative of the physical energy with respect to the pole height.
     return prob, m, multiplier, held and placed
@@ -496,6 +578,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
             x, dt = x_new, dt_new
         before = tally.iterations
         tally.edge_iterations = 0
+        tally.pole_iterations = 0
         final = i == len(counts) - 1
         prob, m, multiplier, phi_field, ok = solve_on_grid(
             scene, dt, x, phi, multiplier, tally, PHI_TOL if final else COARSE_PHI_TOL, phi_field, coat
@@ -559,10 +642,15 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
     if edge < EXHAUSTED_EDGE or exhausted:
         converged = False
         if exhausted:
-            note = (f"stopped: the seed's edge condition lambda(S) = lambda0 asks for an edge radius below"
-                    f" {tally.edge.radius:.4g} nm ({numpy.sqrt(tally.edge.floor):.2f} of the flat patch radius) and"
-                    " the patch still holds more than membrane.area there: no equilibrium on this patch; enlarge"
-                    " membrane.area, or use membrane.edge = \"frame\"")
+            # Name the radius last solved (the root find's current radius is
+            # the floor it would try next, never solved).
+            solved, excess = tally.edge.last
+            flat = numpy.sqrt(scene.membrane.area / numpy.pi)
+            note = (f"stopped: the seed's edge condition lambda(S) = lambda0 finds no edge radius on this patch:"
+                    f" clamped at {solved:.6g} nm ({solved / flat:.2f} of the flat patch radius) the patch holds"
+                    f" {excess:+.3g} nm^2 more than membrane.area, and the root find goes no lower than"
+                    f" {numpy.sqrt(tally.edge.floor) * flat:.4g} nm ({numpy.sqrt(tally.edge.floor):.2f}): no"
+                    " equilibrium on this patch; enlarge membrane.area, or use membrane.edge = \"frame\"")
         else:
             note = (f"stopped: the edge is drawn in to {edge:.2f} of the flat patch radius (limit {EXHAUSTED_EDGE}):"
                     " the patch no longer stands for a reservoir; enlarge membrane.area")
@@ -574,17 +662,21 @@ def _equilibrium(scene, prob, x, m, multiplier, phi_field, ok, tally, stages, t_
         notes.append(note)
     if tally.spent(scene.solver.maxiter):
         notes.append(f"the iteration budget solver.maxiter = {scene.solver.maxiter} is spent")
-    if scene.pole is not None and tally.pole_iterations >= MAX_OUTER:
-        notes.append("pole height not reached")
+    if scene.pole is not None:
+        h = scene.pole.height
+        tol = max(POLE_TOL, scene.solver.gtol) * abs(h)
+        if abs(p.pole_height - h) > tol:
+            notes.append(f"pole height not reached: {p.pole_height:.8g} nm against pole.height = {h:g} nm"
+                         f" (tolerance {tol:.2g} nm)")
     if scene.linkers is not None and tally.linker_iterations >= MAX_OUTER:
         notes.append("linker steady state not reached")
     if tally.ring_iterations >= MAX_OUTER:
         notes.append(f"the fixed point of the pressure on a region (pressure.area) not reached in {MAX_OUTER} "
                      "iterations of its frozen ring force")
     if tally.edge is not None and tally.edge_failed is not None:
-        gap, tol = tally.edge_failed
+        radius, gap, tol = tally.edge_failed
         notes.append(
-            f"edge condition lambda(S) = lambda0 not met: the patch clamped at edge radius {tally.edge.radius:.6g} nm"
+            f"edge condition lambda(S) = lambda0 not met: the patch clamped at edge radius {radius:.6g} nm"
             f" holds {gap:+.3g} nm^2 more than membrane.area (tolerance {tol:.2g} nm^2) after"
             f" {tally.edge_iterations} edge iterations"
         )
