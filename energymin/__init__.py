@@ -39,6 +39,7 @@ _PUBLIC = {
     "run_scene": ("energymin.app.run", "run_scene"),
     "run_kinetics": ("energymin.app.simulate", "run_kinetics"),
     "read_run": ("energymin.output.runs", "read_run"),
+    "read_shapes": ("energymin.output.runs", "read_shapes"),
     # comparing profiles
     "compare": ("energymin.verify.compare", "compare_runs"),
     "read_profile": ("energymin.verify.profile_files", "read_profile"),

@@ -236,22 +236,16 @@ def test_ply_round_trip_attributes(tmp_path, fielded_mesh):
 
 
 def test_vtk_point_data(tmp_path, fielded_mesh):
+    """shape.vtk read back by meshio (an independent reader): the same points, triangles
+    and per-vertex fields, bit for bit."""
+    import meshio
+
     r, z, fields, m = fielded_mesh
-    p = write_vtk(tmp_path / "s.vtk", m)
-    raw = Path(p).read_bytes()
-    nv, nf = len(m.vertices), len(m.faces)
-    i = raw.index(f"POINTS {nv} double\n".encode()) + len(f"POINTS {nv} double\n")
-    xyz = np.frombuffer(raw, ">f8", 3 * nv, i).reshape(-1, 3)
-    np.testing.assert_array_equal(xyz, m.vertices)
-    hdr = f"POLYGONS {nf} {4 * nf}\n".encode()
-    j = raw.index(hdr) + len(hdr)
-    cells = np.frombuffer(raw, ">i4", 4 * nf, j).reshape(-1, 4)
-    assert np.all(cells[:, 0] == 3)
-    np.testing.assert_array_equal(cells[:, 1:], m.faces)
+    back = meshio.read(write_vtk(tmp_path / "s.vtk", m))
+    np.testing.assert_array_equal(back.points, m.vertices)
+    np.testing.assert_array_equal(back.cells_dict["triangle"], m.faces)
     for name in ("H", "C", "phi"):
-        h = f"SCALARS {name} double 1\nLOOKUP_TABLE default\n".encode()
-        k = raw.index(h) + len(h)
-        np.testing.assert_array_equal(np.frombuffer(raw, ">f8", nv, k), m.vertex_attributes[name])
+        np.testing.assert_array_equal(back.point_data[name], m.vertex_attributes[name])
 
 
 def test_glb_round_trip_and_colours(tmp_path, fielded_mesh):

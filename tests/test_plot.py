@@ -6,6 +6,7 @@ from matplotlib.collections import LineCollection
 from energymin.output import folders, formats
 from energymin.output.names import MARKER_FILE
 from energymin.output import plot
+from energymin.output.runs import read_run
 
 
 def cap_profile(R=60.0, theta0=2.0, r_edge=2000.0, n_cap=80, n_flat=60):
@@ -340,7 +341,7 @@ def test_any_result_draws_the_same_profile(runs):
     for key in ("bud", "kin"):
         result, folder = runs[key]
         segs = []
-        for given in (result, folder, str(folder), io.read_run(folder)):
+        for given in (result, folder, str(folder), read_run(folder)):
             (line, *_) = plot.plot_profile(given, color_by=None)
             segs.append(np.column_stack([line.get_xdata(), line.get_ydata()]))
         for other in segs[1:]:

@@ -31,8 +31,8 @@ from typing import Iterator
 from energymin import __version__
 from energymin.output.formats import read_json, write_json
 from energymin.output.names import (
-    CHECKPOINT_FILE, MARKER_FILE, PHASE_MAP_FILE, PROFILE_FILE, RESULT_FILE, SUMMARY_FILE, SWEEP_FILE,
-    TIMESERIES_FILE,
+    CHECKPOINT_FILE, MARKER_FILE, PHASE_MAP_FILE, PROFILE_FILE, RESULT_FILE, SERIES_FILE, SERIES_FOLDER,
+    SUMMARY_FILE, SWEEP_FILE, TIMESERIES_FILE,
 )
 
 try:
@@ -63,8 +63,10 @@ _FAMILY = {"run": "run", "bvp": "run", "kinetics": "run", "partial": "partial", 
 #: Files energymin writes into run folders (also those of releases without the marker).
 _RUN_FILES = frozenset({
     SUMMARY_FILE, PROFILE_FILE, TIMESERIES_FILE, RESULT_FILE, "shape.ply", "shape.glb", "shape.vtk",
-    "first_overhang.ply", "profile.png", "curvature.png", "timecourse.png", "shapes.png",
+    "first_overhang.ply", "profile.png", "curvature.png", "timecourse.png", "shapes.png", SERIES_FILE,
 })
+#: A kinetics run's series folder holds only its frames (energymin.output.series).
+_SERIES_FRAME = re.compile(r"^shape_[0-9]{4,}\.vtu$")
 #: Files of a kinetics work folder (OUTDIR.partial); the second is the temporary name of
 #: releases before unique temporary names.
 _PARTIAL_FILES = frozenset({CHECKPOINT_FILE, CHECKPOINT_FILE + ".tmp.npz"})
@@ -174,6 +176,8 @@ def folder_info(path) -> dict | None:
 
 def _owned(path: Path, name: str, info: dict) -> bool:
     """Whether the entry ``name`` of the energymin folder ``path`` is energymin's own."""
+    if name == SERIES_FOLDER and info["family"] == "run":  # its own only while it holds only frames
+        return _is_series_folder(path / name)
     if name == MARKER_FILE or name in info["files"] or _TEMP_FILE.match(name):
         return True
     family = info["family"]
@@ -190,6 +194,13 @@ def _owned(path: Path, name: str, info: dict) -> bool:
         return True
     sub_info = folder_info(sub)
     return sub_info is not None and sub_info["family"] in ("run", "partial") and not _foreign(sub, sub_info)
+
+
+def _is_series_folder(sub: Path) -> bool:
+    """A run folder's ``series/`` holding nothing but frames energymin writes."""
+    if sub.name != SERIES_FOLDER or sub.is_symlink() or not sub.is_dir():
+        return False
+    return all(_SERIES_FRAME.match(n) and not (sub / n).is_symlink() for n in _listdir(sub))
 
 
 def _foreign(path: Path, info: dict) -> list[str]:
@@ -413,7 +424,7 @@ def remove_owned(path) -> list[str]:
             continue
         sub = path / name
         if sub.is_dir() and not sub.is_symlink():
-            if _STAGING.match(name):
+            if _STAGING.match(name) or (info["family"] == "run" and _is_series_folder(sub)):
                 shutil.rmtree(sub, ignore_errors=True)
             else:
                 left.extend(f"{name}/{n}" for n in remove_owned(sub))

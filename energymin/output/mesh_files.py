@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 from typing import Dict, Mapping, Optional, Sequence
 
+import meshio
 import numpy as np
 import trimesh
 
@@ -73,10 +74,12 @@ def write_ply(path, mesh: trimesh.Trimesh) -> str:
 
 
 def write_vtk(path, mesh: trimesh.Trimesh) -> str:
-    """Write legacy VTK polydata (binary) with every vertex attribute as point data.
+    """Write legacy VTK (binary, an unstructured grid of triangles) with every vertex
+    attribute as point data, through meshio.
 
     ParaView and VisIt read this with the fields (H, C, phi, ...) selectable for
-    colouring, which they do not for custom PLY properties.
+    colouring, which they do not for custom PLY properties; meshio reads it back
+    (it does not read legacy POLYDATA, which releases before 0.2 wrote).
 
     Parameters
     ----------
@@ -91,24 +94,9 @@ def write_vtk(path, mesh: trimesh.Trimesh) -> str:
         ``path``.
     """
     attrs = _float_attributes(mesh)
-    v = np.asarray(mesh.vertices, dtype=">f8")
-    f = np.asarray(mesh.faces, dtype=np.int64)
-    nv, nf = len(v), len(f)
-    cells = np.column_stack([np.full(nf, 3), f]).astype(">i4")
-    with open(path, "wb") as fh:
-        fh.write(b"# vtk DataFile Version 3.0\nenergymin revolved surface\nBINARY\n"
-                 b"DATASET POLYDATA\n")
-        fh.write(f"POINTS {nv} double\n".encode())
-        fh.write(v.tobytes())
-        fh.write(f"\nPOLYGONS {nf} {4 * nf}\n".encode())
-        fh.write(cells.tobytes())
-        fh.write(b"\n")
-        if attrs:
-            fh.write(f"POINT_DATA {nv}\n".encode())
-            for name, a in attrs.items():
-                fh.write(f"SCALARS {name} double 1\nLOOKUP_TABLE default\n".encode())
-                fh.write(a.astype(">f8").tobytes())
-                fh.write(b"\n")
+    grid = meshio.Mesh(np.asarray(mesh.vertices, dtype=float), [("triangle", np.asarray(mesh.faces, dtype=np.int64))],
+                       point_data={name: np.asarray(a, dtype=float) for name, a in attrs.items()})
+    meshio.write(os.fspath(path), grid, file_format="vtk", binary=True)
     return os.fspath(path)
 
 

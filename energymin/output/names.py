@@ -12,6 +12,11 @@ RESULT_FILE = "result.npz"
 SWEEP_FILE = "sweep.csv"
 PHASE_MAP_FILE = "phase_map.png"
 CHECKPOINT_FILE = "checkpoint.npz"
+#: A kinetics run's shapes as a time series: the PVD collection and the folder of its frames.
+SERIES_FILE = "series.pvd"
+SERIES_FOLDER = "series"
+#: Layout of result.npz: 2 adds (saved shapes, nodes) arrays beside the flat keys of 1.
+RESULT_FORMAT = 2
 #: The marker file energymin writes into every folder it writes (JSON; see
 #: :func:`energymin.output.folders.folder_info`).
 MARKER_FILE = ".energymin"

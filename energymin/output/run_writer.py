@@ -19,8 +19,9 @@ from energymin.output import folders, mesh_files
 from energymin.output.formats import write_json, write_profile_csv, write_timeseries_csv
 from energymin.output.mesh import polygon_factors, revolved_area_volume
 from energymin.output.names import (
-    PROFILE_COLUMNS, PROFILE_FILE, RESULT_FILE, SUMMARY_FILE, TIMESERIES_COLUMNS, TIMESERIES_FILE,
+    PROFILE_COLUMNS, PROFILE_FILE, RESULT_FILE, RESULT_FORMAT, SUMMARY_FILE, TIMESERIES_COLUMNS, TIMESERIES_FILE,
 )
+from energymin.output.series import write_series
 from energymin.scene import scene_to_dict
 
 __all__ = ["N_THETA", "profile_columns", "summarize", "write_run", "write_kinetics_run"]
@@ -114,6 +115,40 @@ def write_run(eq, outdir, n_theta=N_THETA, overwrite=False):
     return summary
 
 
+def result_arrays(shapes):
+    """The arrays of result.npz for a kinetics run's saved shapes.
+
+    Parameters
+    ----------
+    shapes : list of dict
+        Each with "t" (s) and the :data:`PROFILE_COLUMNS` as (n_k,) arrays, pole first.
+
+    Returns
+    -------
+    dict of str -> ndarray
+        ``format`` (:data:`RESULT_FORMAT`), ``t`` (m,) s, ``nodes`` (m,) int (n_k, the
+        nodes of shape k), and per column an (m, max n_k) float array whose row k
+        holds shape k in its first n_k entries and NaN after them
+        (:func:`energymin.output.runs.read_shapes` reads them back). Also, for
+        readers of format 1, the flat keys ``<column>_<k>`` and ``count``
+        (deprecated: they will be dropped in a later release).
+    """
+    m = len(shapes)
+    nodes = numpy.array([len(s["r"]) for s in shapes], dtype=int)
+    width = int(nodes.max()) if m else 0
+    out = {"format": numpy.array(RESULT_FORMAT), "t": numpy.array([s["t"] for s in shapes], dtype=float),
+           "nodes": nodes, "count": numpy.array(m)}
+    for col in PROFILE_COLUMNS:
+        table = numpy.full((m, width), numpy.nan)
+        for k, s in enumerate(shapes):
+            table[k, : nodes[k]] = numpy.asarray(s[col], dtype=float)
+        out[col] = table
+    for k, s in enumerate(shapes):
+        for col in PROFILE_COLUMNS:
+            out[f"{col}_{k}"] = numpy.asarray(s[col], dtype=float)
+    return out
+
+
 def write_kinetics_run(run, outdir, n_theta=N_THETA, overwrite=False):
     """Write the output folder of a kinetics run atomically; return the summary.
 
@@ -160,12 +195,8 @@ def write_kinetics_run(run, outdir, n_theta=N_THETA, overwrite=False):
         write_profile_csv(tmp / PROFILE_FILE, profile_columns(eq))
         terms = [k for k in rows[0] if k.startswith("energy_")]
         write_timeseries_csv(tmp / TIMESERIES_FILE, rows, list(TIMESERIES_COLUMNS) + terms)
-        shapes = {"t": numpy.array([s["t"] for s in st.shapes])}
-        for k, s in enumerate(st.shapes):
-            for col in PROFILE_COLUMNS:
-                shapes[f"{col}_{k}"] = s[col]
-        shapes["count"] = numpy.array(len(st.shapes))
-        numpy.savez(tmp / RESULT_FILE, **shapes)
+        numpy.savez(tmp / RESULT_FILE, **result_arrays(st.shapes))
+        write_series(tmp, st.shapes, n_theta=n_theta)
         fields = {"H": eq.profile.H, "C": eq.C}
         if eq.phi is not None:
             fields["phi"] = eq.phi

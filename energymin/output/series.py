@@ -13,7 +13,7 @@ meshio does not write, is written here.
 
 from __future__ import annotations
 
-import os
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -22,12 +22,12 @@ import meshio
 import numpy as np
 
 from energymin.output.mesh import revolve
+from energymin.output.names import SERIES_FILE, SERIES_FOLDER
 
-__all__ = ["SERIES_FILE", "SERIES_FOLDER", "write_series", "read_series"]
+__all__ = ["write_series", "read_series", "FRAME_NAME"]
 
-#: The collection file and the folder of its frames, in a run folder.
-SERIES_FILE = "series.pvd"
-SERIES_FOLDER = "series"
+#: File names of the frames in the series folder.
+FRAME_NAME = re.compile(r"^shape_[0-9]{4,}\.vtu$")
 
 
 def _frame_name(k):
