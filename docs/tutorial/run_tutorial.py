@@ -6,7 +6,7 @@ Every page of docs/tutorial/ (or the pages named) runs in a fresh, empty folder:
 ```console blocks command by command in bash (a command starts with "$ "; `energymin` is
 this checkout's command line), ```python blocks in one namespace per page. A command that
 should fail says so at the end of its line (`# exit 1`, `# exit 2`); any other exit code
-fails the page. --figures copies every PNG a page wrote to DIR/<page>/ (how the figures in
+fails the page. --figures copies the PNGs a page shows to DIR/<page>/ (how the figures in
 docs/tutorial/figures/ are made); --keep leaves the working folders in DIR.
 tests/test_tutorial.py runs every page through :func:`run_page`.
 """
@@ -122,10 +122,11 @@ def main(argv=None):
             if args.figures:
                 dest = args.figures / page.stem
                 dest.mkdir(parents=True, exist_ok=True)
+                text = page.read_text(encoding="utf-8")
                 for png in work.rglob("*.png"):
-                    if ".bin" not in png.parts:
-                        target = dest / "_".join(png.relative_to(work).parts)
-                        shutil.copyfile(png, target)
+                    name = "_".join(png.relative_to(work).parts)
+                    if f"figures/{page.stem}/{name}" in text:  # only the figures the page shows
+                        shutil.copyfile(png, dest / name)
         finally:
             if not args.keep:
                 shutil.rmtree(work, ignore_errors=True)

@@ -24,6 +24,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from energymin.solvers.records import plain
 from energymin.output.names import PROFILE_COLUMNS, PROFILE_REQUIRED, TIMESERIES_COLUMNS
 
 __all__ = [
@@ -41,34 +42,10 @@ __all__ = [
 # --------------------------------------------------------------------------------------
 # JSON
 # --------------------------------------------------------------------------------------
-def to_jsonable(obj: Any) -> Any:
-    """Convert ``obj`` to plain JSON types.
-
-    numpy scalars/arrays -> Python numbers/lists, tuples/sets -> lists, Paths -> str,
-    non-finite floats -> None. Mapping keys are converted to str.
-    """
-    if obj is None or isinstance(obj, (bool, str)):
-        return obj
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    if isinstance(obj, np.ndarray):
-        return [to_jsonable(v) for v in obj.tolist()] if obj.ndim else to_jsonable(obj.item())
-    if isinstance(obj, Mapping):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, set, frozenset)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, os.PathLike):
-        return os.fspath(obj)
-    if isinstance(obj, complex):
-        raise TypeError(f"cannot write complex number {obj!r} to JSON")
-    if hasattr(obj, "item") and callable(obj.item):  # other numpy-like scalars
-        return to_jsonable(obj.item())
-    raise TypeError(f"object of type {type(obj).__name__} is not JSON serialisable")
+#: numpy scalars and arrays -> Python numbers and lists, tuples and sets -> lists,
+#: paths -> str, non-finite floats -> None, mapping keys -> str (one conversion for
+#: the JSON files and for the results' to_dict()).
+to_jsonable = plain
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:

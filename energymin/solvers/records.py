@@ -18,6 +18,8 @@ ImportError that names the extra.
 
 import math
 import numbers
+import os
+from collections.abc import Mapping
 
 import numpy
 
@@ -30,20 +32,25 @@ PANDAS_EXTRA = "pip install 'energymin[pandas]'"
 def plain(value):
     """``value`` with numpy arrays and scalars turned into plain Python, recursively.
 
+    The one conversion for to_dict() and for the JSON files of an output folder
+    (:func:`energymin.output.formats.to_jsonable` is this function).
+
     Parameters
     ----------
-    value : None, bool, str, number, numpy array or scalar, or a dict, list or tuple of these
+    value : None, bool, str, number, numpy array or scalar, path, or a mapping,
+        list, tuple or set of these
 
     Returns
     -------
     None, bool, int, float, str, list or dict
-        Arrays and tuples become lists, dict keys become str, numpy scalars
-        Python numbers; a float that is NaN or infinite becomes None.
+        Arrays, tuples and sets become lists, mapping keys become str, numpy
+        scalars Python numbers, paths str; a float that is NaN or infinite
+        becomes None.
 
     Raises
     ------
     TypeError
-        For anything else (naming its type).
+        For anything else, a complex number included (naming its type).
     """
     if value is None or isinstance(value, (bool, str)):
         return value
@@ -56,11 +63,15 @@ def plain(value):
         return x if math.isfinite(x) else None
     if isinstance(value, numpy.ndarray):
         return [plain(v) for v in value.tolist()] if value.ndim else plain(value.item())
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
+    if isinstance(value, (list, tuple, set, frozenset)):
         return [plain(v) for v in value]
-    raise TypeError(f"to_dict(): a value of type {type(value).__name__} has no plain form")
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if not isinstance(value, numbers.Complex) and hasattr(value, "item") and callable(value.item):
+        return plain(value.item())  # other numpy-like scalars
+    raise TypeError(f"a value of type {type(value).__name__} has no plain (JSON) form")
 
 
 def _pandas():
