@@ -41,6 +41,7 @@ GROUPS = (
     ("Output folders", ("run_scene", "run_kinetics", "read_run", "read_shapes")),
     ("Comparing profiles", ("compare", "read_profile")),
     ("Results", ("Equilibrium", "Run", "BvpResult")),
+    ("Figures", ("plot_profile", "plot_curvature", "profile_figure", "timecourse_figure")),
     ("Closed forms", ("closed_forms",)),
 )
 

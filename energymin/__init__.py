@@ -47,6 +47,11 @@ _PUBLIC = {
     "Equilibrium": ("energymin.solvers.equilibrium", "Equilibrium"),
     "Run": ("energymin.app.simulate", "Run"),
     "BvpResult": ("energymin.verify.bvp", "BvpResult"),
+    # figures of any result (an Equilibrium, a kinetics Run or a run folder)
+    "plot_profile": ("energymin.output.plot", "plot_profile"),
+    "plot_curvature": ("energymin.output.plot", "plot_curvature"),
+    "profile_figure": ("energymin.output.plot", "profile_figure"),
+    "timecourse_figure": ("energymin.output.plot", "timecourse_figure"),
     # closed forms of the model (a module)
     "closed_forms": ("energymin.physics.closed_forms", None),
 }
