@@ -48,6 +48,7 @@ from energymin.solvers.equilibrium import solve
 from energymin.physics.fields import CoatStep
 from energymin.solvers.minimizer import minimize
 from energymin.solvers.problem import Problem
+from energymin.solvers.stopping import scaled_gradient
 from energymin.physics.profile import angles_from_points, build_profile
 from energymin.scene import scene_from_dict
 from energymin.physics.terms import bending, tension
@@ -535,7 +536,7 @@ def coat_variant(eq, variant, gtol=GTOL):
     fn = VARIANTS[variant](kappa, coat)
     if Term is not None and hasattr(bending, "curvature"):
         # the same preconditioner as the package's bending term
-        fn = Term(fn, lambda lin: bending.curvature(lin, kappa))
+        fn = Term(fn, lambda lin: bending.hessian_estimate(lin, kappa))
     prob = Problem(
         eq.problem.dt,
         sc.membrane.area,
@@ -626,12 +627,12 @@ def hessian_spectrum(problem, x):
     """Eigenvalues of the exact Hessian (autograd), raw and diagonally preconditioned.
 
     The preconditioned unknowns are those of :func:`energymin.solvers.minimizer.minimize`:
-    x = y * s, s_j = sqrt(min D / D_j), D the stiffness estimate, so the
+    x = y * s, s_j = sqrt(min D / D_j), D the Hessian diagonal estimate, so the
     Hessian in y is S H S.
     """
     H = numpy.asarray(autograd.hessian(problem.energy)(numpy.asarray(x, float)))
     H = 0.5 * (H + H.T)
-    D = problem.stiffness(x)
+    D = problem.hessian_diagonal(x)
     s = numpy.sqrt(numpy.min(D) / D)
     ev_raw = numpy.linalg.eigvalsh(H)
     ev_pre = numpy.linalg.eigvalsh(s[:, None] * H * s[None, :])
@@ -658,12 +659,12 @@ def lbfgs(problem, x0, precondition="diagonal", gtol=GTOL, maxiter=20000, histor
     """One scipy L-BFGS-B run as in energymin.solvers.minimizer (same stop rule, no restarts).
 
     ``precondition``: "none" (x = x0 + y), "diagonal" (x = x0 + y s,
-    s_j = sqrt(min D / D_j), D the stiffness estimate) or "gauss-newton"
+    s_j = sqrt(min D / D_j), D the Hessian diagonal estimate) or "gauss-newton"
     (the package's :class:`~energymin.solvers.precondition.Preconditioner`).
     Returns (iterations, scaled gradient reached, energy, reached gtol).
     """
     x0 = numpy.asarray(x0, float)
-    D = problem.stiffness(x0)
+    D = problem.hessian_diagonal(x0)
     if precondition == "gauss-newton":
         pc = Preconditioner(problem, x0, "gauss-newton")
         if pc.kind != "gauss-newton":
@@ -684,7 +685,7 @@ def lbfgs(problem, x0, precondition="diagonal", gtol=GTOL, maxiter=20000, histor
         return v / problem.kappa, grad_y(g) / problem.kappa
 
     def cb(intermediate_result):
-        if "g" in last and problem.scaled_gradient(last["x"], last["g"], D) <= gtol:
+        if "g" in last and scaled_gradient(problem, last["x"], last["g"], D) <= gtol:
             raise StopIteration
 
     res = scipy_minimize(
@@ -693,7 +694,7 @@ def lbfgs(problem, x0, precondition="diagonal", gtol=GTOL, maxiter=20000, histor
     )
     x = to_x(res.x)
     v, g = vg(x)
-    sg = problem.scaled_gradient(x, g)
+    sg = scaled_gradient(problem, x, g)
     return int(res.nit), float(sg), float(v), bool(sg <= gtol)
 
 

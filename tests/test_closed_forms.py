@@ -16,6 +16,7 @@ from autograd import grad
 
 from energymin.physics import closed_forms
 from energymin.solvers.equilibrium import solve
+from energymin.solvers.stopping import scaled_gradient
 from energymin.scene import scene_from_dict, with_changes
 from energymin.app.simulate import simulate
 from energymin.physics.units import KBT
@@ -256,7 +257,7 @@ def test_holding_force_is_the_energy_slope():
 # ------------------------------------------------------------------ converged flag
 def recomputed_scaled_gradient(eq):
     g = grad(eq.problem.energy)(np.asarray(eq.x, float))
-    return eq.problem.scaled_gradient(eq.x, g)
+    return scaled_gradient(eq.problem, eq.x, g)
 
 
 def test_converged_flag_false_when_out_of_iterations():

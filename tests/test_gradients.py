@@ -196,7 +196,7 @@ def full_scene(load):
 def test_composed_problem_gradient(load, phi, shape):
     scene = full_scene(load)
     field = random_material_field(2) if phi == "field" else None
-    terms = model.build_terms(scene, field, pole_multiplier=10.0, pole_stiffness=0.3)
+    terms = model.build_terms(scene, field, pole_multiplier=10.0, pole_penalty_weight=0.3)
     expected = {"bending", "tension", "pressure", "linkers"} | ({"force"} if "force" in load else {"pole"})
     assert set(terms) == expected
     dt = dist(seed=4)

@@ -1,5 +1,6 @@
-"""The Gauss-Newton curvature estimates (energymin.solvers.precondition and the
-terms' ``.curvature``) against the exact Hessian from autograd.
+"""The Gauss-Newton Hessian estimates (energymin.solvers.precondition, the
+terms' ``.hessian_estimate`` and Problem.hessian_estimates) against the exact
+Hessian from autograd.
 
 - At the flat patch (x = 0) every residual vanishes (H = 0, z = 0, the pole
   gap and the tension's second-order area are exact quadratics, and the
@@ -27,13 +28,33 @@ from energymin.solvers.problem import Problem
 from energymin.scene import scene_from_dict
 
 N = 30
-#: Every term that carries a Gauss-Newton curvature, with a pole multiplier
+#: Every term that carries a Gauss-Newton Hessian estimate, with a pole multiplier
 #: and penalty so that the pole term is not zero.  No coat: with one, the
 #: bending residual H - C is not zero on the flat patch.
 SCENE = scene_from_dict({"membrane": {"kappa": 370.26, "tension": 0.01, "area": 4.0e6},
                          "linkers": {"stiffness": 0.1}, "pole": {"height": 100.0}})
-TERMS = build_terms(SCENE, pole_multiplier=2.0, pole_stiffness=5.0)
-CURVED = [name for name, t in TERMS.items() if getattr(t, "curvature", None)]
+TERMS = build_terms(SCENE, pole_multiplier=2.0, pole_penalty_weight=5.0)
+CURVED = [name for name, t in TERMS.items() if getattr(t, "hessian_estimate", None)]
+
+
+def test_every_term_of_the_scene_has_an_estimate():
+    # keeps the parametrised checks below from running on an empty list
+    # (as they would if the attribute were renamed in one place only)
+    assert CURVED == ["bending", "tension", "pole", "linkers"]
+
+
+def test_a_point_force_has_no_estimate():
+    """The point-force energy -F z_0 is linear in z_0: no Gauss-Newton part,
+    and with nothing else the preconditioner falls back to the diagonal."""
+    scene = scene_from_dict({"membrane": {"kappa": 370.26, "tension": 0.01, "area": 4.0e6},
+                             "force": {"value": 1.0}})
+    terms = build_terms(scene)
+    prob = Problem(grid.graded(N, 0.3), scene.membrane.area, {"force": terms["force"]}, scene.membrane.kappa)
+    x = np.zeros(N)
+    assert prob.hessian_estimates(x) == {}
+    assert precondition.gauss_newton(prob, x) is None
+    assert precondition.Preconditioner(prob, x).kind == "diagonal"
+    assert np.allclose(hessian(prob.energy)(x), 0.0, atol=1e-9)
 
 
 def rel(a, b):
@@ -50,6 +71,10 @@ def test_gauss_newton_is_the_hessian_at_the_flat_patch(name):
     assert np.all(np.isfinite(exact))
     assert np.linalg.norm(exact) > 0
     assert rel(estimate, exact) < 1e-10, name
+    # the same term's entry among all the terms' estimates
+    everything = Problem(dt, SCENE.membrane.area, TERMS, SCENE.membrane.kappa).hessian_estimates(x)
+    assert list(everything) == CURVED
+    assert rel(everything[name], exact) < 1e-10, name
 
 
 def test_summed_estimate_is_the_hessian_of_the_flat_patch():

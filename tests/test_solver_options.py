@@ -1,4 +1,4 @@
-"""The solver options reach the same equilibrium.
+"""The solver options reach the same equilibrium; the minimiser's result says why it stopped.
 
 ``solver.method`` (L-BFGS-B or trust-region Newton-Krylov with autograd
 Hessian-vector products) and ``solver.precondition`` change how the
@@ -10,10 +10,13 @@ import numpy as np
 import pytest
 
 from energymin.physics import closed_forms
+from energymin.physics.model import build_terms
 from energymin.verify import bench
+from energymin.solvers import grid
 from energymin.solvers.equilibrium import solve
 from energymin.solvers.minimizer import minimize
-from energymin.scene import SceneError, with_changes
+from energymin.solvers.problem import Problem
+from energymin.scene import SceneError, scene_from_dict, with_changes
 
 NODES = 60
 
@@ -70,3 +73,45 @@ def test_unknown_method_rejected():
         with_changes(bench.small_force(NODES), {"solver.method": "newton"})
     with pytest.raises(ValueError, match="unknown method"):
         minimize(None, np.zeros(3), method="newton")
+
+
+def coat_problem(n=40):
+    """A coat bud on a graded grid, started flat: a nonlinear problem of ``n`` angles."""
+    sc = scene_from_dict({"membrane": {"kappa_kBT": 90.0, "tension": 0.001, "area": 4e6},
+                          "curvature": {"value": 0.013, "area": 50265.0}})
+    return Problem(grid.graded(n, 0.2), sc.membrane.area, build_terms(sc), sc.membrane.kappa)
+
+
+@pytest.mark.parametrize("options", [{}, {"precondition": "diagonal"}, {"method": "trust-krylov"}],
+                         ids=["lbfgs", "lbfgs-diagonal", "trust-krylov"])
+def test_iteration_log(options):
+    """One log row per iteration (over restarts); every accepted step lowers
+    the energy (the line search's sufficient decrease, the trust region's
+    accepted reduction); the last row is the returned point, where the
+    stopping rule saw the scaled gradient below gtol."""
+    prob = coat_problem()
+    m = minimize(prob, np.zeros(prob.n), 1e-8, **options)
+    assert m.converged and m.status == "converged", m.message
+    assert len(m.log) == m.iterations > 5
+    assert np.all(np.diff(m.log.energy) < 0.0)
+    assert m.log.energy[-1] == pytest.approx(m.energy, rel=1e-12)
+    assert m.log.energy[-1] == pytest.approx(prob.energy(m.x), rel=1e-12)
+    assert m.log.scaled_gradient[-1] <= 1e-8 < m.log.scaled_gradient[0]
+    # the stopping rule's measure uses the diagonal of each run's start; the
+    # verdict's, that of the end: the same to the change of the shape
+    assert m.scaled_gradient == pytest.approx(m.log.scaled_gradient[-1], rel=0.5)
+
+
+def test_status_says_why_it_stopped():
+    prob = coat_problem()
+    m = minimize(prob, np.zeros(prob.n), 1e-8, maxiter=5)
+    assert (m.status, m.converged, m.iterations, len(m.log)) == ("maxiter", False, 5, 5)
+    assert m.scaled_gradient > 1e-8
+    again = minimize(prob, minimize(prob, np.zeros(prob.n), 1e-8).x, 1e-6)
+    assert again.status == "converged" and again.iterations == 0 and len(again.log) == 0
+    assert again.message.startswith("converged; scipy: already converged at the start")
+    crossing = np.full(prob.n, 2.0)  # every segment points back toward the axis
+    assert not prob.admissible(crossing)
+    with np.errstate(invalid="ignore"):  # its energy is evaluated, and is not a number
+        bad = minimize(prob, crossing, 1e-8)
+    assert bad.status == "inadmissible start" and not bad.converged and len(bad.log) == 0

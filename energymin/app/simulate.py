@@ -60,6 +60,7 @@ from energymin.output import mesh
 from energymin.physics import model
 from energymin.app.run import profile_columns, summarize
 from energymin.solvers.equilibrium import EXHAUSTED_EDGE, solve
+from energymin.solvers.stopping import scaled_gradient
 from energymin.physics.fields import CoatStep, MaterialField, ScaledCoat
 from energymin.kinetics import lipids as ps_kinetics
 from energymin.kinetics import linkers as linker_kinetics
@@ -245,7 +246,7 @@ def _warm_start_gradient(scene, state, eq, phi, ps):
                                 _coat(scene, state.a_material, ps)),
     )
     _, grad = value_and_grad(prob.energy)(eq.x)
-    return prob.scaled_gradient(eq.x, grad)
+    return scaled_gradient(prob, eq.x, grad)
 
 
 def _step_scene(scene, state, eq, phi, ps):

@@ -39,7 +39,7 @@ def initial_phi(scene):
     return UniformField(1.0 / (1.0 + lk.zeta))
 
 
-def build_terms(scene, phi=None, pole_multiplier=0.0, pole_stiffness=0.0, coat=None, ring=None):
+def build_terms(scene, phi=None, pole_multiplier=0.0, pole_penalty_weight=0.0, coat=None, ring=None):
     """The energy terms of a scene, each a function of the profile.
 
     Parameters
@@ -47,8 +47,9 @@ def build_terms(scene, phi=None, pole_multiplier=0.0, pole_stiffness=0.0, coat=N
     scene : Scene
     phi : field or None
         Bound-linker fraction on the area coordinate (scenes with linkers).
-    pole_multiplier, pole_stiffness : float
-        Augmented-Lagrangian state of pole-height control (pN, pN/nm).
+    pole_multiplier, pole_penalty_weight : float
+        Augmented-Lagrangian state of pole-height control: the multiplier
+        (pN) and the weight of the quadratic penalty (pN/nm).
     coat : coat field or None
         Spontaneous curvature to use instead of the scene's.
     ring : field or None
@@ -72,7 +73,7 @@ def build_terms(scene, phi=None, pole_multiplier=0.0, pole_stiffness=0.0, coat=N
     if scene.force is not None:
         terms["force"] = force.term(scene.force.value)
     if scene.pole is not None:
-        terms["pole"] = force.pole_constraint_term(scene.pole.height, pole_multiplier, pole_stiffness)
+        terms["pole"] = force.pole_constraint_term(scene.pole.height, pole_multiplier, pole_penalty_weight)
     if scene.linkers is not None:
         lk = scene.linkers
         terms["linkers"] = linkers.term(lk.stiffness, lk.density, phi if phi is not None else initial_phi(scene))

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import autograd.numpy as np
 import numpy
 
-from energymin.solvers.problem import Problem
+from energymin.solvers.problem import Problem, hessian_diagonal_for_lengths
 from energymin.physics.profile import Profile, lengths_for_area
 
 __all__ = ["EDGE_CONDITIONS", "EDGE_TOL", "ClampedProblem", "profile_for_radius", "EdgeRadius", "edge_radius_of"]
@@ -114,14 +114,14 @@ class ClampedProblem(Problem):
             return False
         return bool(numpy.sum(numpy.pi * (r[:-1] + r[1:]) * lengths) <= MAX_AREA * self.area)
 
-    def stiffness(self, x):
+    def hessian_diagonal(self, x):
+        """The bending estimate of d^2E/dpsi_j^2 at the clamped lengths, (n,) pN nm / rad^2
+        (at the fixed-area lengths where the profile cannot reach R)."""
         x = numpy.asarray(x, float)
         lengths = self._lengths(x)
         if not numpy.all(numpy.isfinite(lengths)):
             lengths = numpy.asarray(lengths_for_area(x, self.dt, self.area))
-        r = numpy.concatenate([[0.0], numpy.cumsum(lengths * numpy.cos(x))])
-        r_mid = numpy.abs(0.5 * (r[:-1] + r[1:]))
-        return 2.0 * numpy.pi * self.kappa * (r_mid + lengths) / lengths
+        return hessian_diagonal_for_lengths(x, lengths, self.kappa)
 
 
 def edge_radius_of(x, dt, area):

@@ -207,14 +207,14 @@ def stage_nodes(segments, from_flat=True, adaptive=True):
     return counts
 
 
-def _pole_stiffness(scene):
+def _pole_penalty_weight(scene):
     f0 = closed_forms.tether_force(scene.membrane.kappa, scene.membrane.tension)
     return 10.0 * f0 / abs(scene.pole.height)
 
 
-def _make_problem(scene, dt, phi, multiplier, stiffness, coat=None, ring=None, edge_radius=None):
+def _make_problem(scene, dt, phi, multiplier, penalty_weight, coat=None, ring=None, edge_radius=None):
     """The fixed-area problem, or (``edge_radius`` given) the patch clamped at that radius."""
-    terms = model.build_terms(scene, phi, multiplier, stiffness, coat, ring)
+    terms = model.build_terms(scene, phi, multiplier, penalty_weight, coat, ring)
     if edge_radius is not None:
         return ClampedProblem(dt=dt, area=scene.membrane.area, terms=terms, kappa=scene.membrane.kappa,
                               edge_radius=edge_radius)
@@ -302,7 +302,7 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
         return prob, m, 0.0, True
     pole = scene.pole is not None
     h = scene.pole.height if pole else None
-    mu = _pole_stiffness(scene) if pole else 0.0
+    mu = _pole_penalty_weight(scene) if pole else 0.0
     held = not pole
     placed = edge is None
     inner = gtol

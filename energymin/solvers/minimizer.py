@@ -9,17 +9,21 @@ force and a tether.  Here:
 
 * the unknowns are preconditioned (:mod:`energymin.solvers.precondition`): by a
   Gauss-Newton estimate of the Hessian where the terms provide one, by the
-  diagonal stiffness estimate otherwise;
+  Hessian diagonal estimate otherwise;
 * the relative-reduction stop and scipy's own gradient stop are off;
 * after every iteration the scale-free measure
-  :meth:`~energymin.solvers.problem.Problem.scaled_gradient` is computed and the
-  run stops once it is below ``gtol``: that, and only that, is
-  *converged*;
+  :func:`~energymin.solvers.stopping.scaled_gradient` is computed (and logged,
+  :class:`~energymin.solvers.result.IterationLog`) and the run stops once it
+  is below ``gtol``: that, and only that, is *converged*
+  (:mod:`energymin.solvers.stopping`);
 * a line-search failure above the tolerance is retried from the point
   reached with a fresh history (and a fresh preconditioner), a few times.
 
-``method="trust-krylov"`` is the second-order alternative: scipy's
-trust-region method with exact Hessian-vector products from autograd (a
+The result is a :class:`~energymin.solvers.result.Minimum`: the point, the
+status and message of the stop, the counts and the iteration log.
+
+``method="trust-krylov"`` (:mod:`energymin.solvers.trust_krylov`) is the
+second-order alternative: scipy's trust-region method with exact Hessian-vector products from autograd (a
 reverse-over-reverse product, about three gradients' cost), in the same
 preconditioned unknowns and with the same convergence test.  It takes 10 to
 20 Newton iterations where L-BFGS takes 100 to 250, but each needs 5 to 10
@@ -27,61 +31,20 @@ Hessian products; measured against L-BFGS it was slower on every bench
 problem (docs/accuracy.md), so L-BFGS stays the default.
 """
 
-from dataclasses import dataclass
-
 import numpy
-import autograd.numpy as anp
 from autograd import value_and_grad
-from autograd.differential_operators import hessian_vector_product
 from scipy.optimize import minimize as _scipy_minimize
-from threadpoolctl import ThreadpoolController
 
 from energymin.solvers.precondition import Preconditioner
-
-#: scipy's L-BFGS-B calls BLAS on vectors and matrices of the size of the
-#: history; multithreaded OpenBLAS spends far longer waking its threads than
-#: computing (measured: 7 ms per iteration at 100 unknowns on 2 busy cores,
-#: negligible with one thread), so the minimiser runs BLAS single-threaded.
-_THREADS = ThreadpoolController()
+from energymin.solvers.result import IterationLog, Minimum
+from energymin.solvers.stopping import conclude, scaled_gradient
+from energymin.solvers.threads import single_threaded_blas
+from energymin.solvers.trust_krylov import trust_krylov
 
 __all__ = ["Minimum", "minimize", "check_gradient", "METHODS"]
 
 #: The minimisers: ``"lbfgs"`` (default) and ``"trust-krylov"``.
 METHODS = ("lbfgs", "trust-krylov")
-
-
-@dataclass(frozen=True)
-class Minimum:
-    """What the minimiser found, and why it stopped.
-
-    Attributes
-    ----------
-    x : (n,) float
-        Unknowns at the end.
-    energy : float
-        Total energy there, pN nm.
-    scaled_gradient : float
-        The convergence measure (dimensionless).
-    converged : bool
-        ``scaled_gradient <= gtol``.
-    iterations, evaluations, restarts : int
-        ``evaluations`` counts energy-and-gradient evaluations.
-    hessian_products : int
-        Hessian-vector products (trust-krylov only; each costs about three
-        gradients).
-    message : str
-        The verdict and scipy's last message.
-    """
-
-    x: numpy.ndarray
-    energy: float
-    scaled_gradient: float
-    converged: bool
-    iterations: int
-    evaluations: int
-    restarts: int
-    message: str
-    hessian_products: int = 0
 
 
 class _Objective:
@@ -96,6 +59,7 @@ class _Objective:
         self.last_x = None
         self.last_grad = None
         self.last_value = None
+        self.last_energy = None
         self.best_x = None
         self.best_value = numpy.inf
         self._memo = None
@@ -119,6 +83,7 @@ class _Objective:
         value, grad = self._vg(x)
         if not numpy.isfinite(value) or not numpy.all(numpy.isfinite(grad)):
             return self._reject(y)
+        self.last_energy = value
         value = value / self.energy_scale
         self.last_x, self.last_grad, self.last_value = x, grad, value
         if value < self.best_value:
@@ -144,7 +109,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
     x0 : (n,) float
         Starting unknowns (segment angles, rad).
     gtol : float
-        Tolerance on :meth:`Problem.scaled_gradient`.
+        Tolerance on :func:`~energymin.solvers.stopping.scaled_gradient`.
     maxiter : int
         Iterations allowed in total (over restarts).
     history : int
@@ -161,9 +126,11 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
     Returns
     -------
     Minimum
+        With its :class:`~energymin.solvers.result.IterationLog` (one row per
+        iteration, over the restarts).
     """
     if method == "trust-krylov":
-        return _trust_krylov(problem, x0, gtol, maxiter, precondition)
+        return trust_krylov(problem, x0, gtol, maxiter, precondition)
     if method != "lbfgs":
         raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     x = numpy.asarray(x0, float).copy()
@@ -171,12 +138,14 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         value, grad = value_and_grad(problem.energy)(x)
         return Minimum(x=x, energy=float(value), scaled_gradient=float("inf"), converged=False, iterations=0,
                        evaluations=1, restarts=0,
-                       message="not converged: the starting profile crosses the axis (r < 0 off the pole)")
+                       message="not converged: the starting profile crosses the axis (r < 0 off the pole)",
+                       status="inadmissible start", log=IterationLog())
     nit = nfev = restarts = 0
     message = ""
     sg = numpy.inf
+    energies, measures = [], []  # the iteration log
     while True:
-        stiffness = problem.stiffness(x)
+        diagonal = problem.hessian_diagonal(x)
         precond = Preconditioner(problem, x, precondition)
         objective = _Objective(problem, precond)
 
@@ -185,19 +154,22 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
             # the accepted point.
             if objective.last_grad is None:
                 return
-            if problem.scaled_gradient(objective.last_x, objective.last_grad, stiffness) <= gtol:
+            measure = scaled_gradient(problem, objective.last_x, objective.last_grad, diagonal)
+            energies.append(objective.last_energy)
+            measures.append(measure)
+            if measure <= gtol:
                 raise StopIteration
 
         # Converged already (a warm start at the answer)?
         objective(numpy.zeros_like(x))
         if objective.last_grad is not None and (
-            problem.scaled_gradient(x, objective.last_grad, stiffness) <= gtol
+            scaled_gradient(problem, x, objective.last_grad, diagonal) <= gtol
         ):
             message = "already converged at the start"
             nfev += objective.nfev
             value, grad = objective.value_and_grad_at(x)
             break
-        with _THREADS.limit(limits=1, user_api="blas"):
+        with single_threaded_blas():
             res = _scipy_minimize(
                 objective,
                 numpy.zeros_like(x),
@@ -224,79 +196,12 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
             # zero gradient looks like a minimum: keep the best admissible one.
             x = objective.best_x
         value, grad = objective.value_and_grad_at(x)
-        sg = problem.scaled_gradient(x, grad)
+        sg = scaled_gradient(problem, x, grad)
         if sg <= gtol or nit >= maxiter or restarts >= max_restarts:
             break
         restarts += 1
-    return _verdict(problem, x, value, grad, gtol, nit, nfev, f"scipy: {message}", restarts=restarts)
-
-
-def _verdict(problem, x, value, grad, gtol, iterations, evaluations, why, restarts=0, hessian_products=0):
-    """The :class:`Minimum` at x, judged by the scaled gradient."""
-    sg = problem.scaled_gradient(x, grad)
-    converged = bool(sg <= gtol and numpy.isfinite(value))
-    verdict = "converged" if converged else f"not converged (scaled gradient {sg:.3g} > {gtol:.3g})"
-    return Minimum(
-        x=x,
-        energy=float(value),
-        scaled_gradient=float(sg),
-        converged=converged,
-        iterations=int(iterations),
-        evaluations=int(evaluations),
-        restarts=restarts,
-        message=f"{verdict}; {why}",
-        hessian_products=int(hessian_products),
-    )
-
-
-def _trust_krylov(problem, x0, gtol, maxiter, precondition):
-    """Trust-region Newton-Krylov in the preconditioned unknowns y, x = x0 + T y."""
-    x0 = numpy.asarray(x0, float).copy()
-    precond = Preconditioner(problem, x0, precondition)
-    n = x0.size
-    # The change of variables as an explicit matrix, so that autograd can
-    # differentiate through it twice (solve_triangular has no vjp).
-    T = numpy.column_stack([precond.to_x(e) - x0 for e in numpy.eye(n)])
-    scale = problem.kappa
-
-    def f(y):
-        return problem.energy(x0 + anp.dot(T, y)) / scale
-
-    vg = value_and_grad(f)
-    hvp = hessian_vector_product(f)
-    stiffness = problem.stiffness(x0)
-    state = {"nfev": 0, "nhev": 0, "last": None}
-
-    def fun(y):
-        state["nfev"] += 1
-        x = x0 + T @ y
-        if not problem.admissible(x):
-            return 1e6 * (1.0 + abs(state["last"] or 0.0)), numpy.zeros_like(y)
-        value, g = vg(y)
-        if not numpy.isfinite(value) or not numpy.all(numpy.isfinite(g)):
-            return 1e6 * (1.0 + abs(state["last"] or 0.0)), numpy.zeros_like(y)
-        state["last"] = value
-        return value, g
-
-    def hessp(y, v):
-        state["nhev"] += 1
-        return hvp(y, v)
-
-    def check(intermediate_result):
-        x = x0 + T @ intermediate_result.x
-        _, g = value_and_grad(problem.energy)(x)
-        if problem.scaled_gradient(x, g, stiffness) <= gtol:
-            raise StopIteration
-
-    with _THREADS.limit(limits=1, user_api="blas"):
-        res = _scipy_minimize(
-            fun, numpy.zeros(n), jac=True, hessp=hessp, method="trust-krylov",
-            callback=check, options={"gtol": 0.0, "maxiter": maxiter},
-        )
-    x = x0 + T @ res.x
-    value, grad = value_and_grad(problem.energy)(x)
-    return _verdict(problem, x, value, grad, gtol, res.nit, state["nfev"], f"scipy trust-krylov: {res.message}",
-                    hessian_products=state["nhev"])
+    return conclude(problem, x, value, grad, gtol, iterations=nit, evaluations=nfev, why=f"scipy: {message}",
+                    log=(energies, measures), spent=nit >= maxiter, restarts=restarts)
 
 
 def check_gradient(problem, x, step=1e-6, rtol=1e-5):
@@ -314,7 +219,8 @@ def check_gradient(problem, x, step=1e-6, rtol=1e-5):
 
     Returns
     -------
-    ok : bool
+    agrees : bool
+        ``max_error <= rtol``.
     max_error : float
         max_j |g_autograd - g_fd| / max_j |g_fd|.
     """
@@ -327,4 +233,5 @@ def check_gradient(problem, x, step=1e-6, rtol=1e-5):
         fd[j] = (problem.energy(x + e) - problem.energy(x - e)) / (2 * step)
     denom = max(numpy.max(numpy.abs(fd)), 1e-300)
     err = float(numpy.max(numpy.abs(grad - fd)) / denom)
-    return err <= rtol, err
+    agrees = err <= rtol
+    return agrees, err

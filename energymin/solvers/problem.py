@@ -6,6 +6,13 @@ angles psi (rad); the segment lengths follow from the fixed patch area
 (:func:`~energymin.physics.profile.lengths_for_area`).  Problems are cheap to build
 and immutable: changing a parameter (a pole-height multiplier, a linker
 field) makes a new one.
+
+A Problem is the energy of the unknowns and nothing else: its value and
+gradient (:meth:`Problem.energy`, autograd), which unknowns describe a
+surface (:meth:`Problem.admissible`), and the Hessian estimates a
+preconditioner may use (:meth:`Problem.hessian_diagonal`,
+:meth:`Problem.hessian_estimates`).  When to stop is the minimiser's
+(:mod:`energymin.solvers.stopping`).
 """
 
 from dataclasses import dataclass, field
@@ -13,8 +20,9 @@ from dataclasses import dataclass, field
 import numpy
 
 from energymin.physics.profile import lengths_for_area, profile_for_area
+from energymin.solvers.linearisation import linearise
 
-__all__ = ["Problem"]
+__all__ = ["Problem", "hessian_diagonal_for_lengths"]
 
 
 @dataclass(frozen=True)
@@ -32,8 +40,9 @@ class Problem:
         Energy terms, each a function of a :class:`~energymin.physics.profile.Profile`
         returning pN nm.  Only the terms present are ever evaluated.
     kappa : float
-        Bending modulus, pN nm: the scale of the energy and of the stiffness
-        estimate used to precondition the minimiser.
+        Bending modulus, pN nm: the scale of the energy and of the Hessian
+        diagonal estimate (:meth:`hessian_diagonal`) used to precondition the
+        minimiser.
     """
 
     dt: numpy.ndarray
@@ -78,31 +87,61 @@ class Problem:
         r = numpy.cumsum(lengths * numpy.cos(x))
         return bool(numpy.all(numpy.isfinite(r)) and numpy.all(r > 0.0))
 
-    def stiffness(self, x):
+    def hessian_diagonal(self, x):
         """Estimate of the Hessian diagonal, d^2E/dpsi_j^2, pN nm / rad^2: (n,).
 
         Bending dominates at fine resolution: rotating segment j changes the
         meridional curvature of its two end cells by 1/h, which costs about
-        2 pi kappa (r_mid_j + l_j) / l_j.  Used to precondition L-BFGS and to
-        turn a gradient into an angle correction.
+        2 pi kappa (r_mid_j + l_j) / l_j.  Used by the diagonal
+        preconditioner and by the minimiser's convergence measure
+        (:func:`energymin.solvers.stopping.scaled_gradient`) to turn a
+        gradient into an angle correction.
         """
         x = numpy.asarray(x, float)
         lengths = numpy.asarray(lengths_for_area(x, self.dt, self.area))
-        r = numpy.concatenate([[0.0], numpy.cumsum(lengths * numpy.cos(x))])
-        r_mid = numpy.abs(0.5 * (r[:-1] + r[1:]))
-        return 2.0 * numpy.pi * self.kappa * (r_mid + lengths) / lengths
+        return hessian_diagonal_for_lengths(x, lengths, self.kappa)
 
-    def scaled_gradient(self, x, grad, stiffness=None):
-        """The convergence measure: a relative Newton correction of the angles.
+    def hessian_estimates(self, x):
+        """The Gauss-Newton Hessian estimate of each term that carries one.
 
-        ``max_j |dE/dpsi_j| / D_j``, with ``D_j`` the stiffness estimate
-        (:meth:`stiffness`), is the largest correction of a tangent angle that
-        a Newton step would make; it is divided by the largest tangent angle
-        of the shape, so it does not depend on the scale of the energy: a
-        near-flat patch under 0.01 pN and a tether under 20 pN are judged
-        alike.  Dimensionless.
+        Each term may carry a positive semi-definite estimate of its Hessian
+        in the angles (:attr:`energymin.physics.terms.Term.hessian_estimate`),
+        built from the geometry linearised at ``x`` with the segment lengths
+        held fixed (:func:`energymin.solvers.linearisation.linearise`).  Used
+        only to precondition the minimiser
+        (:func:`energymin.solvers.precondition.gauss_newton` sums them).
+        Plain numpy: not for differentiation.
+
+        Parameters
+        ----------
+        x : (n,) float
+            Segment angles, rad.
+
+        Returns
+        -------
+        dict of str -> (n, n) float
+            pN nm / rad^2, one entry per term with an estimate, in the order
+            of :attr:`terms`; empty when no term has one (the profile is then
+            not linearised).
         """
-        x = numpy.asarray(x, float)
-        d = self.stiffness(x) if stiffness is None else stiffness
-        size = max(float(numpy.max(numpy.abs(x))), 1e-12)
-        return float(numpy.max(numpy.abs(grad) / d) / size)
+        estimators = {name: t.hessian_estimate for name, t in self.terms.items()
+                      if getattr(t, "hessian_estimate", None)}
+        if not estimators:
+            return {}
+        lin = linearise(self.profile(numpy.asarray(x, float)))
+        return {name: estimate(lin) for name, estimate in estimators.items()}
+
+
+def hessian_diagonal_for_lengths(x, lengths, kappa):
+    """The bending estimate 2 pi kappa (r_mid + l) / l of d^2E/dpsi_j^2, (n,) pN nm / rad^2.
+
+    Parameters
+    ----------
+    x, lengths : (n,) float
+        Segment angles (rad) and lengths (nm).
+    kappa : float
+        Bending modulus, pN nm.
+    """
+    r = numpy.concatenate([[0.0], numpy.cumsum(lengths * numpy.cos(x))])
+    r_mid = numpy.abs(0.5 * (r[:-1] + r[1:]))
+    return 2.0 * numpy.pi * kappa * (r_mid + lengths) / lengths

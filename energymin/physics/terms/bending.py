@@ -25,7 +25,7 @@ import autograd.numpy as np
 
 from energymin.physics.terms import Term
 
-__all__ = ["energy", "term", "cell_bounds"]
+__all__ = ["energy", "term", "cell_bounds", "hessian_estimate"]
 
 
 def cell_bounds(profile):
@@ -53,11 +53,11 @@ def energy(profile, kappa, coat=None):
     return kappa * np.sum((H - c_bar) ** 2 * profile.cell_area)
 
 
-def curvature(lin, kappa):
-    """Gauss-Newton estimate 2 kappa dH^T diag(A) dH of the bending Hessian, (n, n)."""
+def hessian_estimate(lin, kappa):
+    """Gauss-Newton estimate 2 kappa dH^T diag(A) dH of the bending Hessian, (n, n) pN nm / rad^2."""
     return 2.0 * kappa * (lin.dH.T * lin.profile.cell_area) @ lin.dH
 
 
 def term(kappa, coat=None):
     """Bind the parameters: a :class:`~energymin.physics.terms.Term` of the profile alone."""
-    return Term(lambda profile: energy(profile, kappa, coat), lambda lin: curvature(lin, kappa))
+    return Term(lambda profile: energy(profile, kappa, coat), lambda lin: hessian_estimate(lin, kappa))

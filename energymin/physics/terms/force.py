@@ -13,7 +13,7 @@ import numpy
 
 from energymin.physics.terms import Term
 
-__all__ = ["energy", "term", "pole_constraint", "pole_constraint_term"]
+__all__ = ["energy", "term", "pole_constraint", "pole_constraint_hessian_estimate", "pole_constraint_term"]
 
 
 def energy(profile, force):
@@ -26,7 +26,7 @@ def term(force):
     return Term(lambda profile: energy(profile, force))
 
 
-def pole_constraint(profile, height, multiplier, stiffness):
+def pole_constraint(profile, height, multiplier, penalty_weight):
     """Augmented-Lagrangian energy of the constraint z_pole = height, pN nm.
 
     Parameters
@@ -35,22 +35,22 @@ def pole_constraint(profile, height, multiplier, stiffness):
         Prescribed pole height, nm.
     multiplier : float
         Current estimate of the holding force, pN.
-    stiffness : float
-        Penalty stiffness mu, pN/nm.
+    penalty_weight : float
+        Weight mu of the quadratic penalty, pN/nm.
     """
     gap = profile.pole_height - height
-    return -multiplier * gap + 0.5 * stiffness * gap**2
+    return -multiplier * gap + 0.5 * penalty_weight * gap**2
 
 
-def pole_constraint_curvature(lin, stiffness):
-    """The penalty's Gauss-Newton Hessian mu dz0^T dz0 (rank one), (n, n)."""
+def pole_constraint_hessian_estimate(lin, penalty_weight):
+    """The penalty's Gauss-Newton Hessian mu dz0^T dz0 (rank one), (n, n) pN nm / rad^2."""
     row = lin.dz[0]
-    return stiffness * numpy.outer(row, row)
+    return penalty_weight * numpy.outer(row, row)
 
 
-def pole_constraint_term(height, multiplier, stiffness):
+def pole_constraint_term(height, multiplier, penalty_weight):
     """Bind the parameters: a :class:`~energymin.physics.terms.Term` of the profile alone."""
     return Term(
-        lambda profile: pole_constraint(profile, height, multiplier, stiffness),
-        lambda lin: pole_constraint_curvature(lin, stiffness),
+        lambda profile: pole_constraint(profile, height, multiplier, penalty_weight),
+        lambda lin: pole_constraint_hessian_estimate(lin, penalty_weight),
     )

@@ -12,7 +12,7 @@ import numpy
 
 from energymin.physics.terms import Term
 
-__all__ = ["energy", "term", "curvature"]
+__all__ = ["energy", "term", "hessian_estimate"]
 
 
 def energy(profile, stiffness, density, phi):
@@ -31,8 +31,8 @@ def energy(profile, stiffness, density, phi):
     return 0.5 * density * stiffness * np.sum(phi_nodes * profile.z**2 * profile.cell_area)
 
 
-def curvature(lin, stiffness, density, phi):
-    """Gauss-Newton Hessian dz^T diag(rho k_lin phi A) dz of the springs, (n, n)."""
+def hessian_estimate(lin, stiffness, density, phi):
+    """Gauss-Newton Hessian dz^T diag(rho k_lin phi A) dz of the springs, (n, n) pN nm / rad^2."""
     p = lin.profile
     weight = density * stiffness * numpy.asarray(phi.at(p.a_node)) * p.cell_area
     return lin.dz.T @ (lin.dz * weight[:, None])
@@ -42,5 +42,5 @@ def term(stiffness, density, phi):
     """Bind the parameters: a :class:`~energymin.physics.terms.Term` of the profile alone."""
     return Term(
         lambda profile: energy(profile, stiffness, density, phi),
-        lambda lin: curvature(lin, stiffness, density, phi),
+        lambda lin: hessian_estimate(lin, stiffness, density, phi),
     )

@@ -15,7 +15,7 @@ import numpy
 
 from energymin.physics.terms import Term
 
-__all__ = ["energy", "term", "curvature"]
+__all__ = ["energy", "term", "hessian_estimate"]
 
 
 def energy(profile, tension):
@@ -23,9 +23,9 @@ def energy(profile, tension):
     return tension * profile.excess_area
 
 
-def curvature(lin, tension):
+def hessian_estimate(lin, tension):
     """Diagonal estimate of the tension Hessian: d^2/dpsi_j^2 of the segment's
-    excess area 4 pi r_mid l sin^2(psi/2), (n, n)."""
+    excess area 4 pi r_mid l sin^2(psi/2), (n, n) pN nm / rad^2."""
     p = lin.profile
     r_mid = 0.5 * (p.r[:-1] + p.r[1:])
     return numpy.diag(tension * 2.0 * numpy.pi * r_mid * p.lengths * numpy.abs(numpy.cos(p.psi)))
@@ -33,4 +33,4 @@ def curvature(lin, tension):
 
 def term(tension):
     """Bind the parameters: a :class:`~energymin.physics.terms.Term` of the profile alone."""
-    return Term(lambda profile: energy(profile, tension), lambda lin: curvature(lin, tension))
+    return Term(lambda profile: energy(profile, tension), lambda lin: hessian_estimate(lin, tension))
