@@ -115,3 +115,15 @@ def test_status_says_why_it_stopped():
     with np.errstate(invalid="ignore"):  # its energy is evaluated, and is not a number
         bad = minimize(prob, crossing, 1e-8)
     assert bad.status == "inadmissible start" and not bad.converged and len(bad.log) == 0
+
+
+def test_spent_budget_stops_the_stages_and_says_so():
+    """solver.maxiter spent on the first, coarse stage: the finer stages are
+    not solved, the result is not converged, and its message gives both
+    reasons (the budget, and the stage it stopped after)."""
+    eq = small(**{"solver.maxiter": 2})
+    assert not eq.converged
+    assert len(eq.stages) == 1 and eq.stages[0]["nodes"] < NODES
+    assert eq.iterations == 2
+    assert "the iteration budget solver.maxiter = 2 is spent" in eq.message
+    assert eq.message.endswith("; stopped after stage 1 of 3")

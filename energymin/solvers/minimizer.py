@@ -41,7 +41,7 @@ from energymin.solvers.stopping import conclude, scaled_gradient
 from energymin.solvers.threads import single_threaded_blas
 from energymin.solvers.trust_krylov import trust_krylov
 
-__all__ = ["Minimum", "minimize", "check_gradient", "METHODS"]
+__all__ = ["minimize", "check_gradient", "METHODS"]
 
 #: The minimisers: ``"lbfgs"`` (default) and ``"trust-krylov"``.
 METHODS = ("lbfgs", "trust-krylov")

@@ -6,7 +6,7 @@ E_f = -F z_pole.
 Pole-height control prescribes z_pole = h.  It is imposed by an augmented
 Lagrangian, E_h = -f (z_pole - h) + mu/2 (z_pole - h)^2, whose multiplier
 f converges to the force that holds the pole (positive when it pulls
-outward); see :mod:`energymin.solvers.equilibrium`.
+outward); see :mod:`energymin.solvers.mechanics`.
 """
 
 import numpy
