@@ -200,17 +200,17 @@ def test_pole_iterations_count_what_the_pole_height_needed(edge, monkeypatch):
     recorded after every minimisation here).  Under "paper" the same loop goes
     on minimising to place the edge radius: measured 3 of 4 on this tether
     (the count was the joint loop's, 4); under "frame" the loop is the pole's."""
-    from energymin.solvers import equilibrium
+    from energymin.solvers import mechanics
 
     heights, stage_starts = [], []
-    real = equilibrium.minimize
+    real = mechanics.minimize
 
     def recording(prob, x, *args, **kwargs):
         m = real(prob, x, *args, **kwargs)
         heights.append(float(prob.profile(m.x).pole_height))
         return m
 
-    monkeypatch.setattr(equilibrium, "minimize", recording)
+    monkeypatch.setattr(mechanics, "minimize", recording)
     scene = _scene(TETHER_SMALL, 40, edge, gtol=1e-6)
     eq = solve(scene, progress=lambda message: stage_starts.append(len(heights)))
     assert eq.converged, eq.message

@@ -54,6 +54,7 @@ from energymin.output import mesh
 from energymin.output.run_writer import profile_columns, write_kinetics_run
 from energymin.physics import model
 from energymin.solvers.equilibrium import EXHAUSTED_EDGE, solve
+from energymin.solvers.stopping import scaled_gradient
 from energymin.physics.fields import CoatStep, MaterialField, ScaledCoat
 from energymin.physics.profile import self_contact
 from energymin.kinetics import lipids as ps_kinetics
@@ -238,7 +239,7 @@ def _warm_start_gradient(scene, state, eq, phi, ps):
                                 _coat(scene, state.a_material, ps), ring),
     )
     _, grad = value_and_grad(prob.energy)(eq.x)
-    return prob.scaled_gradient(eq.x, grad)
+    return scaled_gradient(prob, eq.x, grad)
 
 
 def _step_scene(scene, state, eq, phi, ps):
