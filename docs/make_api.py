@@ -38,7 +38,7 @@ GROUPS = (
     ("Scenes", ("load_scene", "scene_from_dict", "scene_to_dict", "with_changes", "describe", "SceneError")),
     ("Equilibria", ("solve", "solve_bvp", "check_gradient")),
     ("Kinetics and sweeps", ("simulate", "sweep", "load_sweep")),
-    ("Output folders", ("run_scene", "run_kinetics", "read_run", "read_shapes")),
+    ("Output folders", ("run_scene", "run_kinetics", "read_run", "read_shapes", "read_series")),
     ("Comparing profiles", ("compare", "read_profile")),
     ("Results", ("Equilibrium", "Run", "BvpResult")),
     ("Figures", ("plot_profile", "plot_curvature", "profile_figure", "timecourse_figure")),

@@ -40,6 +40,7 @@ _PUBLIC = {
     "run_kinetics": ("energymin.app.simulate", "run_kinetics"),
     "read_run": ("energymin.output.runs", "read_run"),
     "read_shapes": ("energymin.output.runs", "read_shapes"),
+    "read_series": ("energymin.output.series", "read_series"),
     # comparing profiles
     "compare": ("energymin.verify.compare", "compare_runs"),
     "read_profile": ("energymin.verify.profile_files", "read_profile"),

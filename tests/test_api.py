@@ -170,6 +170,9 @@ def test_simulate_needs_no_work_folder_and_its_frame_is_timeseries_csv(tmp_path,
     written = formats.read_csv_table(tmp_path / "out" / TIMESERIES_FILE)
     for name in ("t", "pole_height", "z_max", "phi_pole", "energy"):
         numpy.testing.assert_array_equal(d["timeseries"][name], written[name])
+    # the events: the keys and values of summary.json's, nulls included
+    assert d["events"] == json.loads((tmp_path / "out" / "summary.json").read_text())["events"]
+    assert len(repr(run)) < 200 and len(repr(run.final)) < 200  # a notebook shows one line
     # under a constant pull the linkers at the pole let go and the pole rises
     assert numpy.all(numpy.diff(d["timeseries"]["phi_pole"]) < 0)
     assert numpy.all(numpy.diff(d["timeseries"]["pole_height"]) > 0)

@@ -36,7 +36,7 @@ def simulate(scene, workdir=None, resume=False, progress=True, on_step=None):
         only, else :class:`energymin.app.simulate.CheckpointError`); needs
         ``workdir``.
     progress : bool
-        A progress line on stderr (on a terminal only).
+        Progress on stderr: a tqdm bar on a terminal or in a notebook, a line every 5% elsewhere.
     on_step : callable, optional
         Called as ``on_step(state, row)`` after every step.
 
@@ -80,7 +80,7 @@ def sweep(source, outdir, workers=None, scheduler=None, progress=True, overwrite
         Address of a dask.distributed scheduler (``tcp://host:port``; the
         dask extra), whose workers must see ``outdir``.
     progress : bool
-        A progress line on stderr (on a terminal only).
+        Progress on stderr: a tqdm bar on a terminal or in a notebook, a line every 5% elsewhere.
     overwrite : bool
         Discard an existing sweep folder (only what energymin wrote in it).
     say : callable, optional

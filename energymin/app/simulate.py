@@ -110,6 +110,11 @@ class Run:
     ok: bool
     wall_time_s: float
 
+    def __repr__(self):
+        """One line: the scene, the steps and how the run ended (the arrays are in to_dict())."""
+        return (f"Run(scene={getattr(self.scene, 'name', '?')!r}, steps={self.state.step}, t={self.state.t:g} s, "
+                f"ok={self.ok}, stop_reason={self.stop_reason!r})")
+
     def to_dict(self):
         """The numbers of this run as plain Python values (:mod:`energymin.solvers.records`).
 
@@ -135,7 +140,8 @@ class Run:
             "wall_time_s": self.wall_time_s,
             "steps": self.state.step,
             "t_end": self.state.t,
-            "events": self.state.events,
+            "events": {k: self.state.events.get(k) for k in
+                       ("first_overhang_t", "stop_t", "runaway_t", "runaway")} | {"stop_reason": self.stop_reason},
             "scene": scene_to_dict(self.scene),
             "timeseries": {k: [row[k] for row in rows] for k in rows[0]} if rows else {},
             "shapes": self.state.shapes,

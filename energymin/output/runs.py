@@ -110,6 +110,8 @@ def read_shapes(path: str | os.PathLike) -> SavedShapes:
     """
     path = Path(path)
     if path.is_dir():
+        if not (path / RESULT_FILE).is_file():
+            raise FileNotFoundError(f"{path} holds no {RESULT_FILE}: not the folder of a kinetics run")
         path = path / RESULT_FILE
     with np.load(path, allow_pickle=False) as f:
         t = np.asarray(f["t"], dtype=float)

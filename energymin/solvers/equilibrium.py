@@ -153,6 +153,12 @@ class Equilibrium:
         """Edge radius over the flat patch radius sqrt(area / pi)."""
         return _edge_fraction(self.scene, self.profile)
 
+    def __repr__(self):
+        """One line: the scene, the nodes and the outcome (the arrays are in to_dict())."""
+        return (f"Equilibrium(scene={getattr(self.scene, 'name', '?')!r}, nodes={self.nodes}, "
+                f"converged={self.converged}, pole_height={self.pole_height:.6g} nm, "
+                f"energy={self.energy.get('total', float('nan')):.6g} pN nm)")
+
     def to_dict(self):
         """The numbers of this equilibrium as plain Python values (:mod:`energymin.solvers.records`).
 
