@@ -102,11 +102,19 @@ NO_EQUILIBRIUM = "no equilibrium on this patch"
 def test_fig3_pressure(tmp_path):
     d = run("fig3", tmp_path)
     sw = d["sweep"]
-    # a run either reaches its steady state or its layer gives way and the bleb
-    # outgrows the patch (above the Laplace pressure of any bleb there is no
-    # equilibrium under the seed's edge condition lambda(S) = lambda0)
+    # the seed's edge condition, the pressure on the coat only (scenes/pressure.toml)
+    assert d["edge"] == "paper" and d["pressure_region_nm2"] == pytest.approx(50265.0)
+    base = load_scene(PAPER / "scenes" / "pressure.toml")
+    f0 = 2 * math.pi * math.sqrt(base.membrane.kappa * base.membrane.tension)
     for s in sw:
-        assert s["converged"] or NO_EQUILIBRIUM in s["stop_reason"], s["stop_reason"]
+        # on the coat the load is at most p times the coat's flat area; below the
+        # tether barrier f0 an equilibrium exists even once every linker has let go,
+        # so each run reaches its steady state (under the seed's edge condition a
+        # whole-patch bleb that lets go has none: docs/paper.md)
+        assert s["pressure"] * base.pressure.area < f0
+        assert s["converged"], s["stop_reason"]
+        # the steady state is Bell's: phi at the pole is phi_eq of its own height
+        assert s["phi_pole"] == pytest.approx(s["phi_eq_of_own_z"], abs=0.02)
 
     def gave_way(s):
         return s["phi_pole"] < 0.1 or NO_EQUILIBRIUM in s["stop_reason"]
@@ -114,11 +122,17 @@ def test_fig3_pressure(tmp_path):
     # the pressure at which the layer gives way rises as zeta falls
     first = {z: min((s["pressure"] for s in sw if s["zeta"] == z and gave_way(s)), default=None) for z in (0.01, 1.0)}
     assert first[1.0] is not None and (first[0.01] is None or first[0.01] >= first[1.0])
+    # smaller zeta, smaller deformation (at every pressure)
+    for p in (2e-5, 5e-5):
+        assert _by(sw, zeta=0.01, pressure=p)["pole_height"] < _by(sw, zeta=1.0, pressure=p)["pole_height"]
     # where the layer holds, more pressure lowers phi and lifts the pole further
     for z in (0.01, 1.0):
         lo, hi = _by(sw, zeta=z, pressure=2e-5), _by(sw, zeta=z, pressure=5e-5)
         if not gave_way(hi):
             assert hi["phi_pole"] < lo["phi_pole"] and hi["pole_height"] > lo["pole_height"]
+    # a bleb whose linkers let go stays finite: well inside the patch
+    released = [s for s in sw if gave_way(s)]
+    assert released and all(s["z_max"] < 0.1 * math.sqrt(base.membrane.area / math.pi) for s in released)
 
 
 def test_fig4_ps_kinetics(tmp_path):

@@ -1,12 +1,18 @@
 """Seed Fig. 3: a uniform pressure on a membrane held by linkers.
 
-    python examples/paper/fig3.py [--quick] [-o OUTDIR]
+    python examples/paper/fig3.py [--quick] [-o OUTDIR] [--edge paper|frame] [--pressure-area A|patch]
 
+The pressure acts where the base scene says (scenes/pressure.toml: on the
+coat area only, ``[pressure] area``, under the seed's edge condition; the
+reasons are in docs/paper.md, "Fig. 3: where the pressure acts").
 Panels: (a) shapes after 16 min at p = 5e-5 pN/nm^2 for zeta = 0.001-1,
 coloured by phi; (b, c) phi and height at the pole against time at 5e-5;
 (d) phi at the pole against time at zeta = 0.01 for rising pressure;
 (e) pole height and (f) phi_c after 16 min against p, with the uncoupled Bell
 steady state phi_eq(z) at the linker-only height z = p/(rho k_lin phi) dashed.
+``--edge`` and ``--pressure-area`` (nm^2, or ``patch`` for the whole patch)
+replace the base scene's edge condition and pressure region, to compare the
+alternatives (docs/paper.md); the gallery uses the scene's own.
 Writes fig3.png and fig3.json.
 """
 
@@ -69,13 +75,40 @@ def uncoupled_phi(p, scene):
     return float(0.5 * (a + b))
 
 
+def _options(ap):
+    ap.add_argument("--edge", choices=("paper", "frame"), default=None,
+                    help="membrane.edge instead of the base scene's")
+    ap.add_argument("--pressure-area", default=None,
+                    help="pressure.area in nm^2 instead of the base scene's, or 'patch' (the whole patch)")
+
+
+def scene_changes(args):
+    """The base-scene changes that --edge and --pressure-area ask for."""
+    ch = {}
+    if args.edge is not None:
+        ch["membrane.edge"] = args.edge
+    if args.pressure_area is not None:
+        area = pl.base("pressure", args.quick).membrane.area
+        try:
+            ch["pressure.area"] = area if args.pressure_area == "patch" else float(args.pressure_area)
+        except ValueError:
+            raise SystemExit(f"fig3.py: --pressure-area {args.pressure_area!r} is not a number (nm^2) or 'patch'")
+        if not ch["pressure.area"] > 0:
+            raise SystemExit("fig3.py: --pressure-area must be > 0 nm^2")
+    return ch
+
+
 def main(argv=None):
-    args = pl.parse_args(__doc__, argv)
+    args = pl.parse_args(__doc__, argv, extra=_options)
     q = args.quick
     data = pl.header(args, STEM)
     zetas = (0.01, 1.0) if q else pl.ZETAS
     pressures = (2e-5, P0) if q else (1e-5, 2e-5, 3e-5, 5e-5, 7e-5, 1e-4)
-    base = pl.base("pressure", q)
+    data["changes"] = scene_changes(args)
+    for opt, val in (("--edge", args.edge), ("--pressure-area", args.pressure_area)):
+        if val is not None:
+            data["command"] += f" {opt} {val}"
+    base = pl.base("pressure", q, data["changes"])
     runs = {}
     for zeta in zetas:
         for p in pressures:
@@ -137,7 +170,12 @@ def main(argv=None):
     ax[1, 2].set(title="(f) phi_c (dashed: uncoupled, flat membrane on springs)", xlabel="p (pN/nm^2)",
                  ylabel="phi_c", ylim=(-0.02, 1.02))
     ax[1, 1].legend(fontsize=7)
-    fig.suptitle("Fig. 3: pressure with linkers (kappa 90 kBT, lambda0 0.001 pN/nm, k_lin 0.1 pN/nm"
+    pr = base.pressure
+    where = "whole patch" if pr.area is None or pr.area >= base.membrane.area else f"on a < {pr.area:g} nm^2"
+    data["pressure_region_nm2"] = None if where == "whole patch" else pr.area
+    data["edge"] = base.membrane.edge
+    fig.suptitle(f"Fig. 3: pressure ({where}, edge {base.membrane.edge}) with linkers (kappa 90 kBT, "
+                 "lambda0 0.001 pN/nm, k_lin 0.1 pN/nm"
                  f"{pl.calibration_label()}, patch 4e7 nm^2){' [quick]' if q else ''}")
     pl.save(fig, args.output, STEM, data)
     return data

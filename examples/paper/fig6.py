@@ -4,7 +4,8 @@
 
 The seed's settings: zeta = 1 and k_lin = 0.1 pN/nm (docs/paper.md, settings
 table).  The scene is scenes/ps.toml (WT) with those two keys, alone, with the
-Fig. 3 pressure p = 5e-5 pN/nm^2, or with the Fig. 2 point force F = 10 pN.
+Fig. 3 pressure p = 5e-5 pN/nm^2 (on the coat, as in Fig. 3), or with the
+Fig. 2 point force F = 10 pN.
 Panels: (a) the shape at the end of each run, coloured by phi; (b) z_max,
 (c) phi at the pole and (d) the area-weighted mean phi on the coat against
 time.  Writes fig6.png and fig6.json.
@@ -23,7 +24,10 @@ from energymin.scene import with_changes  # noqa: E402
 STEM = "fig6"
 #: the seed's Fig. 6 settings
 SETTINGS = {"linkers.zeta": 1.0, "linkers.stiffness": 0.1}
-LOADS = {"PS": {}, "PS + p": {"pressure.value": 5e-5}, "PS + F": {"force.value": 10.0}}
+#: Fig. 3's pressure where Fig. 3 puts it (scenes/pressure.toml: on the coat, docs/paper.md)
+_P3 = pl.base("pressure", False).pressure
+LOADS = {"PS": {}, "PS + p": {"pressure.value": 5e-5, "pressure.area": _P3.area},
+         "PS + F": {"force.value": 10.0}}
 
 
 def coat_phi_series(res, area):

@@ -65,10 +65,13 @@ def calibration_label():
     return f", rho {rho:g}/nm^2, delta {delta:g} nm"
 
 
-def parse_args(doc, argv=None):
+def parse_args(doc, argv=None, extra=None):
+    """The figure scripts' options; ``extra(parser)`` adds a script's own."""
     ap = argparse.ArgumentParser(description=doc.strip().split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="low resolution, few parameter values (tests)")
     ap.add_argument("-o", "--output", default=str(DEFAULT_OUT), help="folder for figN.png and figN.json")
+    if extra is not None:
+        extra(ap)
     return ap.parse_args(argv)
 
 
