@@ -1,6 +1,7 @@
 """The joint calibration of the linker density rho and the Bell length delta.
 
     python examples/paper/calibrate_joint.py [--quick] [-o OUTDIR] [--workers N]
+        [--points SPEC] [--cache DIR]
 
 The seed states neither the linker density rho nor the Bell length delta.
 This script scans both, rho from 1e-6 to 1e-3 /nm^2 (7 values, half a decade
@@ -35,10 +36,25 @@ panel per constraint and the region where all hold) and calibrate_joint.json.
 ``--quick`` runs two points only, the chosen (1.33e-5, 4.5 nm) and the old
 calibration's (1e-5, 0.5 nm), at the test resolution; ``--workers 2`` runs grid points in a process pool of two
 (the default is one process).
+
+``--points`` runs a subset, in the order given (comma-separated): ``all``
+(the coarse and the fine grid, the default), ``chosen`` (the chosen point
+and its eight fine-grid neighbours), ``old-feasible`` (the points where all
+eight held on the old-model map, ``OLD_FEASIBLE``, and their fine-grid
+neighbours: the boundary of that region), ``code`` (the seed lab's own
+values, ``CODE_POINT``), ``fine``, ``coarse``, ``cached`` (every point in
+``--cache`` made by the same scenes and engine), or ``RHO:DELTA``.  On a
+subset the rule is applied to the fine-grid points that were run, the others
+unknown (neither holding nor failing; the JSON says ``"subset": true``).
+``--cache DIR`` keeps each finished point there (one JSON per point, keyed
+by the SHA-256 of its runs' scenes and of the energymin source) and reuses
+it, so a scan stopped part way loses no finished point.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -51,7 +67,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy  # noqa: E402
 
 import paperlib as pl  # noqa: E402
-from energymin.scene import with_changes  # noqa: E402
+import energymin  # noqa: E402
+from energymin.scene import scene_to_dict, with_changes  # noqa: E402
+from energymin.simulate import scene_hash  # noqa: E402
 
 STEM = "calibrate_joint"
 
@@ -68,6 +86,17 @@ FINE_BOND_LENGTHS = (3.0, 3.5, 4.0, 4.5, 5.0)
 QUICK_POINTS = ((1.33e-5, 4.5), (1e-5, 0.5))
 #: the point used by every paper scene (scenes/*.toml); the scan checks it against its rule
 CHOSEN = (1.33e-5, 4.5)
+#: the point the old-model scan's rule picked (model at 578377a), carried until this revision
+OLD_CHOSEN = (1.33e-5, 4.5)
+#: where all eight statements held on the old-model scan (model at 578377a:
+#: edge = "frame", Bell's law in |z|, pressure on the whole patch;
+#: calibrate_joint_578377a.json)
+OLD_FEASIBLE = ((1.33e-5, 4.5), (1.78e-5, 5.0))
+#: the seed lab's own values (armahapa/Microparticle_formation @ d51047f,
+#: dyn_code.m:74,78 and bud_sage_microparticle_dyn.m:163): saturation density
+#: sig0 = 1e-4 /nm^2 halved in the shape equations (rho = 5e-5 /nm^2), bond
+#: length del = 1 nm (docs/paper.md, "What the seed's own code uses")
+CODE_POINT = (5e-5, 1.0)
 
 #: phi_c below this counts as detached
 DETACHED = 0.1
@@ -199,51 +228,149 @@ def record(res):
     }
 
 
-def run_point(point, quick, resolution=None):
-    """All RUNS at one (rho, delta): {"density", "bond_length", "runs", "verdicts", "wall_time_s"}.
+def point_scenes(point, quick, resolution=None):
+    """{run name: scene} of all RUNS at one (rho, delta).
 
     resolution: changes applied before the runs' own (default: SCAN in full
     mode, the paperlib quick resolution in quick mode)."""
     rho, delta = point
     res_changes = {} if quick else dict(SCAN if resolution is None else resolution)
+    return {name: pl.base(scene, quick, {**res_changes, "linkers.density": rho, "linkers.bond_length": delta,
+                                         **changes})
+            for name, (scene, changes) in RUNS.items()}
+
+
+def _engine_hash():
+    """SHA-256 of the energymin package source (every .py file, sorted by path)."""
+    h = hashlib.sha256()
+    root = Path(energymin.__file__).resolve().parent
+    for f in sorted(root.rglob("*.py")):
+        h.update(str(f.relative_to(root)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def point_key(scenes):
+    """Cache key of one point: its runs' scenes and the engine source."""
+    text = json.dumps({name: scene_hash(scene_to_dict(sc)) for name, sc in sorted(scenes.items())}
+                      | {"engine": _engine_hash()}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def run_point(point, quick, resolution=None, cache=None):
+    """All RUNS at one (rho, delta): {"density", "bond_length", "runs", "verdicts", "wall_time_s"}.
+
+    resolution: as for :func:`point_scenes`.  cache: a folder; a point found
+    there under the same key (:func:`point_key`) is read, not rerun, and a
+    point run is written there (atomically: a finished point or none)."""
+    rho, delta = point
+    scenes = point_scenes(point, quick, resolution)
+    path = None
+    if cache is not None:
+        path = Path(cache) / f"rho{rho:g}_delta{delta:g}_{point_key(scenes)}.json"
+        if path.exists():
+            out = json.loads(path.read_text())
+            pl.log(f"rho {rho:g} delta {delta:g}: from the cache ({path.name})")
+            return out
     t0 = time.perf_counter()
-    runs = {}
-    for name, (scene, changes) in RUNS.items():
-        sc = pl.base(scene, quick, {**res_changes, "linkers.density": rho, "linkers.bond_length": delta,
-                                    **changes})
-        runs[name] = record(pl.kinetics(sc))
+    runs = {name: record(pl.kinetics(sc)) for name, sc in scenes.items()}
     v = verdicts(runs)
     pl.log(f"rho {rho:g} delta {delta:g}: {sum(v.values())}/{len(v)} hold "
            f"({', '.join(k for k, ok in v.items() if not ok) or 'all'}), {time.perf_counter() - t0:.1f} s")
-    return {"density": rho, "bond_length": delta, "runs": runs, "verdicts": v, "all_hold": all(v.values()),
-            "wall_time_s": round(time.perf_counter() - t0, 1)}
+    out = {"density": rho, "bond_length": delta, "runs": runs, "verdicts": v, "all_hold": all(v.values()),
+           "wall_time_s": round(time.perf_counter() - t0, 1)}
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".part")
+        tmp.write_text(json.dumps(out, indent=1, default=pl._json_default) + "\n")
+        tmp.replace(path)
+    return out
 
 
-def _run_point_quick(point):
-    return run_point(point, True)
+def cached_points(cache, quick=False):
+    """The (rho, delta) of every point in ``cache`` whose key matches today's scenes and engine."""
+    found = []
+    for f in sorted(Path(cache).glob("rho*_delta*_*.json")):
+        d = json.loads(f.read_text())
+        pt = (d["density"], d["bond_length"])
+        if f.name == f"rho{pt[0]:g}_delta{pt[1]:g}_{point_key(point_scenes(pt, quick))}.json":
+            found.append(pt)
+    return found
 
 
-def _run_point_full(point):
-    return run_point(point, False)
+def grid_points():
+    """The coarse grid, then the fine grid's points not on it."""
+    pts = [(r, d) for r in DENSITIES for d in BOND_LENGTHS]
+    return pts + [pt for pt in ((r, d) for r in FINE_DENSITIES for d in FINE_BOND_LENGTHS) if pt not in pts]
 
 
-def scan(points, quick, workers=1):
+def fine_neighbours(point):
+    """The point and its (up to) eight neighbours on the fine grid."""
+    i, j = FINE_DENSITIES.index(point[0]), FINE_BOND_LENGTHS.index(point[1])
+    return [(FINE_DENSITIES[a], FINE_BOND_LENGTHS[b]) for a in range(max(i - 1, 0), min(i + 2, len(FINE_DENSITIES)))
+            for b in range(max(j - 1, 0), min(j + 2, len(FINE_BOND_LENGTHS)))]
+
+
+def select_points(spec, cache=None):
+    """The points named by a ``--points`` spec, in order, each once."""
+    out = []
+    for item in (w.strip() for w in spec.split(",") if w.strip()):
+        if item == "all":
+            pts = grid_points()
+        elif item == "coarse":
+            pts = [(r, d) for r in DENSITIES for d in BOND_LENGTHS]
+        elif item == "fine":
+            pts = [(r, d) for r in FINE_DENSITIES for d in FINE_BOND_LENGTHS]
+        elif item == "chosen":
+            pts = [CHOSEN] + fine_neighbours(CHOSEN)
+        elif item == "old-feasible":
+            pts = [q for p in OLD_FEASIBLE for q in [p] + fine_neighbours(p)]
+        elif item == "code":
+            pts = [CODE_POINT]
+        elif item == "cached":
+            if cache is None:
+                raise ValueError("--points cached needs --cache DIR")
+            pts = cached_points(cache)
+        else:
+            try:
+                rho, delta = (float(v) for v in item.split(":"))
+            except ValueError:
+                raise ValueError(f"--points: {item!r} is not all, coarse, fine, chosen, old-feasible, code, "
+                                 "cached or RHO:DELTA (e.g. 1.33e-5:4.5)") from None
+            if not (0 < rho <= 1 and 0 < delta <= 100):
+                raise ValueError(f"--points: {item!r}: rho must be in (0, 1] /nm^2 and delta in (0, 100] nm")
+            pts = [(float(f"{rho:.3g}"), delta)]
+        for p in pts:
+            if p not in out:
+                out.append(p)
+    return out
+
+
+def _run_point(args):
+    point, quick, cache = args
+    return run_point(point, quick, cache=cache)
+
+
+def scan(points, quick, workers=1, cache=None):
     """run_point over points, serially or in a process pool of ``workers``."""
-    fn = _run_point_quick if quick else _run_point_full
+    jobs = [(p, quick, cache) for p in points]
     if workers <= 1:
-        return [fn(p) for p in points]
+        return [_run_point(j) for j in jobs]
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(fn, points))
+        return list(pool.map(_run_point, jobs))
 
 
 # ------------------------------------------------------------------ the choice
-def margins(ok):
+def margins(ok, known=None):
     """Distance (grid steps, Euclidean) from each point to the nearest failing point.
 
     ok : (n_rho, n_delta) bool.  Points beyond the grid are not known, so the
     grid's border is not a boundary; a grid where nothing fails gives inf.
+    known : (n_rho, n_delta) bool, optional; points not run (False) neither
+    hold nor fail (default: all known).
     """
-    bad = numpy.argwhere(~ok)
+    known = numpy.ones(ok.shape, bool) if known is None else known
+    bad = numpy.argwhere(known & ~ok)
     idx = numpy.indices(ok.shape).reshape(2, -1).T
     if bad.size == 0:
         return numpy.full(ok.shape, numpy.inf)
@@ -251,12 +378,14 @@ def margins(ok):
     return d.reshape(ok.shape)
 
 
-def pick(densities, bond_lengths, ok):
+def pick(densities, bond_lengths, ok, known=None):
     """The rule: the all-hold point farthest from a failing one; ties to the
-    smaller delta, then the larger rho.  Returns ((rho, delta), margin) or (None, None)."""
-    m = margins(ok)
+    smaller delta, then the larger rho.  Returns ((rho, delta), margin) or (None, None).
+    known: as for :func:`margins`; only known points are candidates."""
+    known = numpy.ones(ok.shape, bool) if known is None else known
+    m = margins(ok, known)
     cand = [(-m[i, j], bond_lengths[j], -densities[i], i, j) for i in range(len(densities))
-            for j in range(len(bond_lengths)) if ok[i, j]]
+            for j in range(len(bond_lengths)) if ok[i, j] and known[i, j]]
     if not cand:
         return None, None
     _, _, _, i, j = min(cand)
@@ -286,34 +415,58 @@ def _layer(a, by, densities, bond_lengths, key, **kw):
     a.pcolormesh(xe, ye, numpy.ma.masked_invalid(grid), cmap="RdYlGn", vmin=0, vmax=1, **kw)
 
 
-def draw(points, densities, bond_lengths, chosen, quick, fine=None):
-    """One panel per constraint and one for all; the fine grid drawn over the coarse one."""
-    fig, ax = pl.new_figure(3, 3, (14, 11))
+#: the old-model scan (model at 578377a), kept beside the new one
+OLD_SCAN = pl.DEFAULT_OUT / "calibrate_joint_578377a.json"
+
+
+def draw(points, densities, bond_lengths, chosen, quick, fine=None, old=None):
+    """One panel per constraint and one for all; the fine grid drawn over the coarse one.
+
+    old: the points of the old-model scan (same layout); if given, two more
+    panels: all hold on the old model, and how many verdicts differ per point."""
+    fig, ax = pl.new_figure(3, 4 if old else 3, (18 if old else 14, 11))
     by = {(p["density"], p["bond_length"]): p for p in points}
-    panels = [(c.key, f"{c.figure}: {c.statement}") for c in CONSTRAINTS] + [
-        ("all", f"all {len(CONSTRAINTS)} hold (number: how many hold)")]
-    for k, (key, title) in enumerate(panels):
-        a = ax[k // 3, k % 3]
-        _layer(a, by, densities, bond_lengths, key, edgecolors="w", linewidth=0.8)
+    panels = [(c.key, f"{c.figure}: {c.statement}", by) for c in CONSTRAINTS] + [
+        ("all", f"all {len(CONSTRAINTS)} hold (number: how many hold)", by)]
+    if old:
+        old_by = {(p["density"], p["bond_length"]): p for p in old}
+        panels.append(("all", "old model (578377a): all hold (number: how many)", old_by))
+        diff = {}
+        for pt, p in by.items():
+            if pt in old_by:
+                n = sum(p["verdicts"][k] != old_by[pt]["verdicts"][k] for k in p["verdicts"])
+                diff[pt] = {"all_hold": n == 0, "verdicts": {"all": n == 0}, "n_changed": n}
+        panels.append(("all", "verdicts changed from the old model (number: how many)", diff))
+    ncol = 4 if old else 3
+    for k, (key, title, data) in enumerate(panels):
+        a = ax[k // ncol, k % ncol]
+        _layer(a, data, densities, bond_lengths, key, edgecolors="w", linewidth=0.8)
         if fine is not None:
-            _layer(a, by, fine[0], fine[1], key, edgecolors="0.3", linewidth=0.3)
-        if key == "all":  # how many of the statements hold, per point
+            _layer(a, data, fine[0], fine[1], key, edgecolors="0.3", linewidth=0.3)
+        if key == "all":  # how many of the statements hold (or changed), per point
             fine_pts = set() if fine is None else {(r, d) for r in fine[0] for d in fine[1]}
-            for (rho, d), p in by.items():
+            for (rho, d), p in data.items():
                 small = (rho, d) in fine_pts
-                a.text(rho, d, str(sum(p["verdicts"].values())), ha="center", va="center",
-                       fontsize=5 if small else 8, color="k")
+                n = p["n_changed"] if "n_changed" in p else sum(p["verdicts"].values())
+                a.text(rho, d, str(n), ha="center", va="center", fontsize=5 if small else 8, color="k")
         a.set_xscale("log")
         a.set_title(title, fontsize=9)
         a.set_xlabel("rho (1/nm^2)")
         a.set_ylabel("delta (nm)")
         a.plot([1e-5], [0.5], "kx", ms=9, mew=2, label="old (1e-5, 0.5)")
+        a.plot([CODE_POINT[0]], [CODE_POINT[1]], "k^", ms=8, mfc="none", mew=1.5,
+               label=f"seed's code ({CODE_POINT[0]:g}, {CODE_POINT[1]:g})")
         if chosen is not None:
             a.plot([chosen[0]], [chosen[1]], "k*", ms=14, mfc="gold", label=f"chosen {chosen[0]:g}, {chosen[1]:g}")
-        if k == len(panels) - 1:
+        if chosen != OLD_CHOSEN:
+            a.plot([OLD_CHOSEN[0]], [OLD_CHOSEN[1]], "k*", ms=11, mfc="none", mew=1.2,
+                   label=f"old-model pick {OLD_CHOSEN[0]:g}, {OLD_CHOSEN[1]:g}")
+        if k == len(CONSTRAINTS):
             a.legend(fontsize=7, loc="upper right")
-    fig.suptitle("Joint (rho, delta) calibration: green = the seed's statement holds, red = it fails"
-                 f"{' [quick]' if quick else ''}")
+    for k in range(len(panels), ax.size):
+        ax[k // ncol, k % ncol].set_visible(False)
+    fig.suptitle("Joint (rho, delta) calibration: green = the seed's statement holds, red = it fails,"
+                 " blank = not run" f"{' [quick]' if quick else ''}")
     return fig
 
 
@@ -325,6 +478,9 @@ def main(argv=None):
     ap.add_argument("-o", "--output", default=str(pl.DEFAULT_OUT))
     ap.add_argument("--workers", type=int, default=1, choices=(1, 2),
                     help="grid points run in parallel (at most 2 on this machine)")
+    ap.add_argument("--points", default="all",
+                    help="comma-separated: all, coarse, fine, chosen, old-feasible, code, cached, RHO:DELTA")
+    ap.add_argument("--cache", default=None, help="folder that keeps each finished point (reused if unchanged)")
     args = ap.parse_args(argv)
     q = args.quick
     data = pl.header(args, STEM)
@@ -334,32 +490,40 @@ def main(argv=None):
         points = list(QUICK_POINTS)
     else:
         densities, bond_lengths = DENSITIES, BOND_LENGTHS
-        points = [(r, d) for r in densities for d in bond_lengths]
-        fine = [(r, d) for r in FINE_DENSITIES for d in FINE_BOND_LENGTHS]
-        points += [pt for pt in fine if pt not in points]
+        try:
+            points = select_points(args.points, args.cache)
+        except ValueError as e:
+            ap.error(str(e))
+    subset = not q and set(points) != set(grid_points())
+    if not q:
+        data["command"] += f" --points {args.points}"
     t0 = time.perf_counter()
-    results = scan(points, q, args.workers)
+    results = scan(points, q, args.workers, args.cache)
     data["wall_time_s"] = round(time.perf_counter() - t0, 1)
     data["workers"] = args.workers
+    data["points_spec"] = None if q else args.points
+    data["subset"] = subset
     data["densities"], data["bond_lengths"] = densities, bond_lengths
     data["constraints"] = [{"key": c.key, "figure": c.figure, "statement": c.statement, "runs": c.runs}
                            for c in CONSTRAINTS]
     data["thresholds"] = {"detached_phi": DETACHED, "instant_s": INSTANT, "pressure": P_FIG3}
     data["resolution"] = "quick (paperlib.QUICK)" if q else SCAN
+    data["scenes"] = {name: scene_to_dict(sc) for name, sc in point_scenes(CHOSEN, q).items()}
     data["points"] = results
     by = {(p["density"], p["bond_length"]): p for p in results}
     data["all_hold"] = [[p["density"], p["bond_length"]] for p in results if p["all_hold"]]
     data["most_holding"] = max(sum(p["verdicts"].values()) for p in results)
-    if q:
-        rule, margin, grid_used = None, None, None
-    else:
-        rule, margin, grid_used = None, None, None
+    rule, margin, grid_used = None, None, None
+    if not q:
         # the fine grid first, then the coarse one; where no point satisfies all
-        # the statements, the points satisfying the most of them stand in
+        # the statements, the points satisfying the most of them stand in.
+        # Points not run are unknown (neither holding nor failing).
         need = len(CONSTRAINTS) if data["all_hold"] else data["most_holding"]
         for name, dens, bls in (("fine", FINE_DENSITIES, FINE_BOND_LENGTHS), ("coarse", densities, bond_lengths)):
-            ok = numpy.array([[sum(by[(r, d)]["verdicts"].values()) >= need for d in bls] for r in dens])
-            rule, margin = pick(dens, bls, ok)
+            known = numpy.array([[(r, d) in by for d in bls] for r in dens])
+            ok = numpy.array([[(r, d) in by and sum(by[(r, d)]["verdicts"].values()) >= need for d in bls]
+                              for r in dens])
+            rule, margin = pick(dens, bls, ok, known)
             if rule is not None:
                 grid_used = name
                 break
@@ -371,13 +535,23 @@ def main(argv=None):
     data["chosen_is_rule_pick"] = None if q else (rule is not None and tuple(rule) == CHOSEN)
     if not q and not data["chosen_is_rule_pick"]:
         pl.log(f"WARNING: the rule picks {rule}, the scenes carry {CHOSEN}")
-    if not q:
+    if not q and CHOSEN in by:
         # the chosen point again at the figures' resolution (paperlib.FULL: 100 nodes, 20 s)
-        fine = run_point(CHOSEN, False, resolution=pl.FULL)
+        fine = run_point(CHOSEN, False, resolution=pl.FULL, cache=args.cache)
         data["chosen_at_figure_resolution"] = fine
-        data["chosen_verdicts_agree"] = fine["verdicts"] == by.get(CHOSEN, {}).get("verdicts")
+        data["chosen_verdicts_agree"] = fine["verdicts"] == by[CHOSEN]["verdicts"]
+    old = None
+    if not q and OLD_SCAN.exists():
+        old = json.loads(OLD_SCAN.read_text())["points"]
+        old_by = {(p["density"], p["bond_length"]): p for p in old}
+        data["old_model_scan"] = str(OLD_SCAN.relative_to(pl.HERE.parents[1]))
+        data["verdicts_changed"] = [
+            {"density": pt[0], "bond_length": pt[1],
+             "changed": {k: [old_by[pt]["verdicts"][k], v] for k, v in p["verdicts"].items()
+                         if v != old_by[pt]["verdicts"][k]}}
+            for pt, p in by.items() if pt in old_by]
     fig = draw(results, densities, bond_lengths, CHOSEN, q,
-               fine=None if q else (FINE_DENSITIES, FINE_BOND_LENGTHS))
+               fine=None if q else (FINE_DENSITIES, FINE_BOND_LENGTHS), old=old)
     pl.save(fig, args.output, STEM, data)
     return data
 
