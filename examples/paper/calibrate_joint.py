@@ -33,7 +33,7 @@ go to the smaller delta, then to the larger rho (towards the measured Bell
 lengths and ERM densities, docs/paper.md).  Writes calibrate_joint.png (one
 panel per constraint and the region where all hold) and calibrate_joint.json.
 
-``--quick`` runs two points only, the chosen (1.33e-5, 4.5 nm) and the old
+``--quick`` runs two points only, the chosen (1e-5, 5 nm) and the old
 calibration's (1e-5, 0.5 nm), at the test resolution; ``--workers 2`` runs grid points in a process pool of two
 (the default is one process).
 
@@ -83,9 +83,9 @@ BOND_LENGTHS = (0.1, 1.0, 2.0, 3.0, 4.0, 5.0)
 FINE_DENSITIES = tuple(float(f"{1e-5 * 10 ** (k / 8):.3g}") for k in range(5))
 FINE_BOND_LENGTHS = (3.0, 3.5, 4.0, 4.5, 5.0)
 #: quick mode: the chosen point (all hold, also at the quick resolution) and the old one (detachment fails)
-QUICK_POINTS = ((1.33e-5, 4.5), (1e-5, 0.5))
+QUICK_POINTS = ((1e-5, 5.0), (1e-5, 0.5))
 #: the point used by every paper scene (scenes/*.toml); the scan checks it against its rule
-CHOSEN = (1.33e-5, 4.5)
+CHOSEN = (1e-5, 5.0)
 #: the point the old-model scan's rule picked (model at 578377a), carried until this revision
 OLD_CHOSEN = (1.33e-5, 4.5)
 #: where all eight statements held on the old-model scan (model at 578377a:
@@ -445,10 +445,14 @@ def draw(points, densities, bond_lengths, chosen, quick, fine=None, old=None):
             _layer(a, data, fine[0], fine[1], key, edgecolors="0.3", linewidth=0.3)
         if key == "all":  # how many of the statements hold (or changed), per point
             fine_pts = set() if fine is None else {(r, d) for r in fine[0] for d in fine[1]}
+            coarse_pts = {(r, d) for r in densities for d in bond_lengths}
             for (rho, d), p in data.items():
                 small = (rho, d) in fine_pts
                 n = p["n_changed"] if "n_changed" in p else sum(p["verdicts"].values())
-                a.text(rho, d, str(n), ha="center", va="center", fontsize=5 if small else 8, color="k")
+                if small or (rho, d) in coarse_pts:
+                    a.text(rho, d, str(n), ha="center", va="center", fontsize=5 if small else 8, color="k")
+                else:  # off the grid (the seed code's point): beside its marker
+                    a.text(rho * 1.25, d, f"{n}", ha="left", va="center", fontsize=8, color="k")
         a.set_xscale("log")
         a.set_title(title, fontsize=9)
         a.set_xlabel("rho (1/nm^2)")
