@@ -38,7 +38,7 @@ calibration's (1e-5, 0.5 nm), at the test resolution; ``--workers 2`` runs grid 
 (the default is one process).
 
 ``--points`` runs a subset, in the order given (comma-separated): ``all``
-(the coarse and the fine grid, the default), ``chosen`` (the chosen point
+(the coarse and the fine grid; the default is ``all,code``), ``chosen`` (the chosen point
 and its eight fine-grid neighbours), ``old-feasible`` (the points where all
 eight held on the old-model map, ``OLD_FEASIBLE``, and their fine-grid
 neighbours: the boundary of that region), ``code`` (the seed lab's own
@@ -482,7 +482,7 @@ def main(argv=None):
     ap.add_argument("-o", "--output", default=str(pl.DEFAULT_OUT))
     ap.add_argument("--workers", type=int, default=1, choices=(1, 2),
                     help="grid points run in parallel (at most 2 on this machine)")
-    ap.add_argument("--points", default="all",
+    ap.add_argument("--points", default="all,code",
                     help="comma-separated: all, coarse, fine, chosen, old-feasible, code, cached, RHO:DELTA")
     ap.add_argument("--cache", default=None, help="folder that keeps each finished point (reused if unchanged)")
     args = ap.parse_args(argv)
@@ -498,7 +498,7 @@ def main(argv=None):
             points = select_points(args.points, args.cache)
         except ValueError as e:
             ap.error(str(e))
-    subset = not q and set(points) != set(grid_points())
+    subset = not q and not set(grid_points()) <= set(points)
     if not q:
         data["command"] += f" --points {args.points}"
     t0 = time.perf_counter()
