@@ -69,7 +69,7 @@ import numpy  # noqa: E402
 import paperlib as pl  # noqa: E402
 import energymin  # noqa: E402
 from energymin.scene import scene_to_dict, with_changes  # noqa: E402
-from energymin.simulate import scene_hash  # noqa: E402
+from energymin.output.provenance import scene_hash  # noqa: E402
 
 STEM = "calibrate_joint"
 
