@@ -25,6 +25,7 @@ from autograd import value_and_grad
 
 from energymin.verify.reference_problems import PROBLEMS
 from energymin.solvers.equilibrium import solve
+from energymin.verify.timing import time_calls
 
 
 def _where(filename):
@@ -54,12 +55,8 @@ def count_primitives(fun, x):
 
 
 def _median_time(f, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    """Median wall time of ``repeats`` calls of ``f()``, s (verify.timing.time_calls)."""
+    return statistics.median(time_calls(f, repeats)[0])
 
 
 def profile_problem(name, nodes):

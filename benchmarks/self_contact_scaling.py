@@ -11,12 +11,12 @@ medians of --repeats calls, and the fitted exponent of time against n. With
 import argparse
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy
 
 from energymin.physics.profile import self_contact, self_intersections
+from energymin.verify.timing import time_calls
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
@@ -31,12 +31,8 @@ def bud(n):
 
 
 def median_time(f, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    """Median wall time of ``repeats`` calls of ``f()``, s (verify.timing.time_calls)."""
+    return statistics.median(time_calls(f, repeats)[0])
 
 
 def main(argv=None):
