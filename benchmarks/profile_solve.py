@@ -18,7 +18,6 @@ import collections
 import cProfile
 import pstats
 import statistics
-import time
 
 import autograd.core as core
 from autograd import value_and_grad
