@@ -45,6 +45,14 @@ def test_a_terminal_gets_a_bar_with_an_eta():
     assert "failed 0" in out
 
 
+def test_a_run_resumed_on_a_five_percent_mark_prints_the_next_mark_only():
+    log = io.StringIO()
+    bar = Progress(100, stream=log, initial=15)
+    for _ in range(10):
+        bar.update()
+    assert [ln.split()[0] for ln in log.getvalue().splitlines()] == ["20/100", "25/100"]
+
+
 def test_quiet_and_empty_show_nothing():
     for bar, stream in ((Progress(10, enabled=False, stream=(s := io.StringIO())), s),
                         (Progress(0, stream=(s2 := _Terminal())), s2)):

@@ -89,3 +89,16 @@ def test_a_run_folder_with_its_series_is_replaced_with_overwrite_and_a_foreign_f
     with pytest.raises(folders.OutputError):
         write_kinetics_run(run, target, overwrite=True)
     assert (target / "series" / "notes.txt").read_text() == "mine"
+
+
+def test_a_user_folder_named_like_a_frame_is_never_deleted(run_folder, tmp_path):
+    """Only regular frame files make series/ energymin's own: a user's folder named
+    shape_0001.vtu inside it (with a file of theirs) makes --overwrite refuse."""
+    out, run = run_folder
+    target = tmp_path / "mine"
+    write_kinetics_run(run, target)
+    (target / "series" / "shape_9999.vtu").mkdir()
+    (target / "series" / "shape_9999.vtu" / "notes.txt").write_text("mine")
+    with pytest.raises(folders.OutputError):
+        write_kinetics_run(run, target, overwrite=True)
+    assert (target / "series" / "shape_9999.vtu" / "notes.txt").read_text() == "mine"

@@ -34,7 +34,6 @@ from (:mod:`energymin.output.checkpoint`: its format, the rules for the work
 folder and :class:`~energymin.output.checkpoint.CheckpointError`).
 """
 
-import sys
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -50,7 +49,6 @@ from energymin.output.checkpoint import (
 )
 from energymin.output.names import CHECKPOINT_FILE
 from energymin.output.progress import Progress
-from energymin.output import mesh
 from energymin.output.run_writer import profile_columns, write_kinetics_run
 from energymin.physics import model
 from energymin.solvers.equilibrium import EXHAUSTED_EDGE, solve
@@ -505,58 +503,60 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_f
     stop_reason = "completed"
     ok = True
     bar = Progress(tm.steps, progress, unit="step", label=scene.name, initial=state.step)
-    while state.step < tm.steps:
-        if state.step > 0 and state.step % tm.regrid_every == 0 and scene.mesh.distribution == "adaptive":
-            x, dt_grid = _regrid(scene, eq)
-            eq = _equilibrate(scene, state, state.phi, state.ps, x0=x, dt0=dt_grid)
-        eq, phi, ps, substeps, converged = _advance(scene, state, eq, state.phi, state.ps, tm.step, rng, 0)
-        state.step += 1
-        state.t = tm.step * state.step
-        state.phi, state.ps = phi, ps
-        state.x, state.dt_grid = eq.x, eq.problem.dt
-        state.edge_radius = _edge_radius(eq)
-        state.multiplier = eq.pole_force or 0.0
-        state.rng_state = rng.bit_generator.state
-        row = _row(state.step, state.t, eq, substeps)
-        state.rows.append(row)
-        events = []
-        if eq.overhang and "first_overhang_t" not in state.events:
-            state.events["first_overhang_t"] = state.t
-            state.shapes.append(_shape(state.t, eq))
-            events.append("first_overhang")
-        elif state.step % tm.save_every == 0 or state.step == tm.steps:
-            state.shapes.append(_shape(state.t, eq))
-        neck = eq.neck_radius
-        runaway = _exhausted_cause(scene, eq) if not converged else runaway_cause(scene, state.rows)
-        if runaway is not None:
-            stop_reason = runaway
-            ok = False
-            state.events["runaway_t"] = state.t
-            state.events["runaway"] = runaway
-            events.append("runaway")
-        elif not converged:
-            stop_reason = f"minimisation failed at t = {state.t:g} s after {tm.max_halvings} halvings: {eq.message}"
-            ok = False
-        elif neck is not None and neck < tm.pinch_radius:
-            stop_reason = f"pinch-off: neck radius {neck:.3g} nm < {tm.pinch_radius:g} nm"
-            events.append("pinch-off")
-        elif self_touching(eq.profile.r, eq.profile.z, tm.pinch_radius):
-            stop_reason = "pinch-off: the profile touches itself"
-            events.append("pinch-off")
-        row["event"] = " ".join(events)
-        if stop_reason != "completed":
-            state.events["stop_t"] = state.t
-            if not any(s["t"] == state.t for s in state.shapes):
+    try:
+        while state.step < tm.steps:
+            if state.step > 0 and state.step % tm.regrid_every == 0 and scene.mesh.distribution == "adaptive":
+                x, dt_grid = _regrid(scene, eq)
+                eq = _equilibrate(scene, state, state.phi, state.ps, x0=x, dt0=dt_grid)
+            eq, phi, ps, substeps, converged = _advance(scene, state, eq, state.phi, state.ps, tm.step, rng, 0)
+            state.step += 1
+            state.t = tm.step * state.step
+            state.phi, state.ps = phi, ps
+            state.x, state.dt_grid = eq.x, eq.problem.dt
+            state.edge_radius = _edge_radius(eq)
+            state.multiplier = eq.pole_force or 0.0
+            state.rng_state = rng.bit_generator.state
+            row = _row(state.step, state.t, eq, substeps)
+            state.rows.append(row)
+            events = []
+            if eq.overhang and "first_overhang_t" not in state.events:
+                state.events["first_overhang_t"] = state.t
                 state.shapes.append(_shape(state.t, eq))
-        if on_step is not None:
-            on_step(state, row)
-        bar.update(t=f"{state.t:g} s", z_max=f"{row['z_max']:.1f} nm",
-                   phi_pole=None if row["phi_pole"] is None else f"{row['phi_pole']:.3f}")
-        if stop_reason != "completed" or state.step % tm.checkpoint_every == 0 or state.step == tm.steps:
-            save_checkpoint(work, state, scene)
-        if stop_reason != "completed":
-            break
-    bar.close()
+                events.append("first_overhang")
+            elif state.step % tm.save_every == 0 or state.step == tm.steps:
+                state.shapes.append(_shape(state.t, eq))
+            neck = eq.neck_radius
+            runaway = _exhausted_cause(scene, eq) if not converged else runaway_cause(scene, state.rows)
+            if runaway is not None:
+                stop_reason = runaway
+                ok = False
+                state.events["runaway_t"] = state.t
+                state.events["runaway"] = runaway
+                events.append("runaway")
+            elif not converged:
+                stop_reason = f"minimisation failed at t = {state.t:g} s after {tm.max_halvings} halvings: {eq.message}"
+                ok = False
+            elif neck is not None and neck < tm.pinch_radius:
+                stop_reason = f"pinch-off: neck radius {neck:.3g} nm < {tm.pinch_radius:g} nm"
+                events.append("pinch-off")
+            elif self_touching(eq.profile.r, eq.profile.z, tm.pinch_radius):
+                stop_reason = "pinch-off: the profile touches itself"
+                events.append("pinch-off")
+            row["event"] = " ".join(events)
+            if stop_reason != "completed":
+                state.events["stop_t"] = state.t
+                if not any(s["t"] == state.t for s in state.shapes):
+                    state.shapes.append(_shape(state.t, eq))
+            if on_step is not None:
+                on_step(state, row)
+            bar.update(t=f"{state.t:g} s", z_max=f"{row['z_max']:.1f} nm",
+                       phi_pole=None if row["phi_pole"] is None else f"{row['phi_pole']:.3f}")
+            if stop_reason != "completed" or state.step % tm.checkpoint_every == 0 or state.step == tm.steps:
+                save_checkpoint(work, state, scene)
+            if stop_reason != "completed":
+                break
+    finally:
+        bar.close()
     state.events["stop_reason"] = stop_reason
     return Run(scene, state, eq, stop_reason, ok, time.perf_counter() - t_start)
 

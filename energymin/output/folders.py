@@ -200,7 +200,7 @@ def _is_series_folder(sub: Path) -> bool:
     """A run folder's ``series/`` holding nothing but frames energymin writes."""
     if sub.name != SERIES_FOLDER or sub.is_symlink() or not sub.is_dir():
         return False
-    return all(_SERIES_FRAME.match(n) and not (sub / n).is_symlink() for n in _listdir(sub))
+    return all(_SERIES_FRAME.match(n) and (sub / n).is_file() and not (sub / n).is_symlink() for n in _listdir(sub))
 
 
 def _foreign(path: Path, info: dict) -> list[str]:

@@ -51,7 +51,7 @@ class Progress:
         self.start = time.perf_counter()
         self.done = self.initial
         self.every = float(every)
-        self._next_line = (int(self.initial / self.total / self.every) + 1) * self.every if self.total else 1.0
+        self._next_line = (int(self.initial / self.total / self.every + 1e-9) + 1) * self.every if self.total else 1.0
         self._bar = None
         if self.enabled and (_isatty(self.stream) or _in_notebook()):
             from tqdm.auto import tqdm  # lazy: only when a bar is drawn (start-up time)

@@ -454,7 +454,7 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     if tally.ring_iterations >= MAX_OUTER:
         notes.append(f"the fixed point of the pressure on a region (pressure.area) not reached in {MAX_OUTER} "
                      "iterations of its frozen ring force")
-    if tally.edge is not None and tally.edge_failed is not None:
+    if tally.edge is not None and tally.edge_failed is not None and not exhausted:  # the exhausted note says it
         radius, gap, tol = tally.edge_failed
         notes.append(
             f"edge condition lambda(S) = lambda0 not met: the patch clamped at edge radius {radius:.6g} nm"

@@ -86,7 +86,10 @@ class Tally:
 
     Counts accumulate over the stages; the loop counts (``pole_iterations``,
     ``linker_iterations``, ``ring_iterations``, ``edge_iterations``) are
-    those of the last loop run.  ``linker_stall`` is (iterations, change,
+    reset by each stage: ``linker_iterations`` and ``ring_iterations`` are
+    those of the stage's last loop, ``pole_iterations`` and
+    ``edge_iterations`` sums over every pole and edge loop of the stage
+    (linker and ring iterations included).  ``linker_stall`` is (iterations, change,
     best) when the linker fixed point stalled; ``edge_failed`` is
     (radius nm, area gap nm^2, tolerance nm^2) of the last clamped solve when
     the edge loop ended unmet.  ``pole_iterations`` counts, in each pole loop,
