@@ -154,3 +154,132 @@ def test_accuracy_study_order_pareto_cheapest(accuracy_study):
     # cheapest within 1e-4: 3/n^2 < 1e-4 needs n > 173, so 200 nodes
     assert accuracy_study.cheapest(rows, 1e-4)["nodes"] == 200
     assert accuracy_study.cheapest([_row(400, 1.0, 1e-6, converged=False)], 1e-3) is None
+
+
+# The study's figures, drawn from its data (rows.json) without solving (issue 13).
+
+
+def _looks(ax):
+    """(series id, colour, marker, fill) of every data line of an axes (lines carry their series in gid)."""
+    from matplotlib.colors import to_rgba
+
+    return [(ln.get_gid(), to_rgba(ln.get_color()), ln.get_marker(), ln.get_fillstyle())
+            for ln in ax.get_lines() if ln.get_gid() and "|" in ln.get_gid()]
+
+
+def _assert_distinct_looks(fig):
+    """No two series share colour and marker (shape and fill), in any panel or across the figure."""
+    series = {}
+    for ax in fig.axes:
+        looks = _looks(ax)
+        assert len({look[1:] for look in looks}) == len(looks), [look[0] for look in looks]
+        for gid, *look in looks:
+            series.setdefault(tuple(look), set()).add(gid)
+    return series
+
+
+def _assert_legend_outside(fig):
+    """One figure legend, outside every panel (tick labels and titles included); no legend on a panel."""
+    renderer = fig.canvas.get_renderer()
+    fig.canvas.draw()
+    assert len(fig.legends) == 1 and all(ax.get_legend() is None for ax in fig.axes)
+    box = fig.legends[0].get_window_extent(renderer)
+    fig_box = fig.bbox
+    assert box.x0 >= fig_box.x0 - 1 and box.x1 <= fig_box.x1 + 1 and box.y0 >= fig_box.y0 - 1
+    for ax in fig.axes:
+        assert not box.overlaps(ax.get_tightbbox(renderer)), ax.get_title()
+
+
+def _synthetic_resolution_rows():
+    """Rows shaped like the full study's resolution run (every problem, quantity and both settings), for the
+    looks only: errors 1/N^2, times 1e-3 N."""
+    from energymin.verify.reference_problems import PROBLEMS
+
+    rows = []
+    for name, prob in PROBLEMS.items():
+        for label in (("default", "gtol=0.0001") if prob.solves else ("default",)):
+            for n in (50, 100, 200):
+                rows.append({"problem": name, "label": label, "nodes": n, "median_s": 1e-3 * n,
+                             "iterations": 10 if prob.solves else 0, "evaluations": 12 if prob.solves else 0,
+                             "converged": True, "errors": {q: 1.0 / n**2 for q in prob.labels}})
+    return rows
+
+
+def test_accuracy_study_full_size_figures_have_distinct_looks(accuracy_study):
+    rows = _synthetic_resolution_rows()
+    n_error_series = sum(len(r["errors"]) for r in rows if r["nodes"] == 50)
+    assert n_error_series == 18  # the 18 series of issue 13
+    fig = accuracy_study.plot_resolution(rows)
+    series = _assert_distinct_looks(fig)
+    # the same series looks the same in every panel, and two series never share a look
+    assert all(len(gids) == 1 for gids in series.values()), [g for g in series.values() if len(g) > 1]
+    ids = {gid for gids in series.values() for gid in gids}
+    assert sum(1 for gid in ids if gid.split("|")[1] != "runs") == n_error_series
+    _assert_legend_outside(fig)
+    # the settings figure: one panel per problem, the seven settings of the study told apart in each
+    set_rows = [dict(r, label=accuracy_study.bench.settings_label(st), settings=st)
+                for st in accuracy_study.SETTINGS
+                for r in rows if r["problem"] in accuracy_study.SOLVING and r["label"] == "default"]
+    fig = accuracy_study.plot_settings(set_rows)
+    _assert_distinct_looks(fig)
+    for ax in fig.axes:
+        assert len(_looks(ax)) == len(accuracy_study.SETTINGS)
+    _assert_legend_outside(fig)
+
+
+@pytest.fixture(scope="module")
+def tiny_rows_json(accuracy_study, tmp_path_factory):
+    """A rows.json of a tiny study: the small force (closed form) and the sphere at 30 and 60 nodes."""
+    bench = accuracy_study.bench
+    res = bench.run_bench(("small_force", "sphere"), (30, 60), 1, progress=None,
+                          settings=({}, {"solver.gtol": 1e-4}))
+    sets = bench.run_bench(("small_force",), (30, 60), 1, progress=None, settings=accuracy_study.SETTINGS)
+    folder = tmp_path_factory.mktemp("accuracy_rows")
+    path = folder / "rows.json"
+    import json
+
+    path.write_text(json.dumps({"command": "test", "resolution": res, "settings": sets}, default=str))
+    return path
+
+
+def test_accuracy_study_replot_draws_from_the_data_without_solving(accuracy_study, tiny_rows_json, monkeypatch):
+    from matplotlib.image import imread
+
+    def no_solving(*args, **kwargs):
+        raise AssertionError("--replot solved")
+
+    monkeypatch.setattr(accuracy_study.bench, "run_bench", no_solving)
+    out = tiny_rows_json.parent / "replotted"
+    accuracy_study.main(["--replot", str(tiny_rows_json), "--figures", str(out)])
+    assert sorted(p.name for p in out.iterdir()) == ["resolution.png", "settings.png"]
+    for name in ("resolution.png", "settings.png"):
+        image = imread(out / name)
+        assert image.ndim == 3 and min(image.shape[:2]) > 500 and image.std() > 0  # a drawn picture
+    data = accuracy_study.load_rows(tiny_rows_json)
+    for fig in (accuracy_study.plot_resolution(data["resolution"]), accuracy_study.plot_settings(data["settings"])):
+        _assert_distinct_looks(fig)
+        _assert_legend_outside(fig)
+        for ax in fig.axes:  # log scales throughout, the x axes with symbol and unit
+            assert ax.get_xscale() == ax.get_yscale() == "log"
+            assert "$N$" in ax.get_xlabel() or ax.get_xlabel() == "median wall time $t$ (s)"
+        assert "|q/q_\\mathrm{ref} - 1|" in fig.axes[0].get_ylabel()
+    # the error panel: the small force at both settings and the sphere
+    res = accuracy_study.plot_resolution(data["resolution"])
+    drawn = {look[0] for look in _looks(res.axes[0])}
+    assert drawn == {"small_force|pole_height|default", "small_force|pole_height|gtol=0.0001", "sphere|energy|default"}
+
+
+def test_accuracy_study_bad_rows_json_leaves_figures_untouched(accuracy_study, tiny_rows_json, tmp_path):
+    good = tmp_path / "figs"
+    accuracy_study.main(["--replot", str(tiny_rows_json), "--figures", str(good)])
+    before = {p.name: p.read_bytes() for p in good.iterdir()}
+    bad = tmp_path / "rows.json"
+    bad.write_text('{"resolution": [{"problem": "tether"}], "settings": []}')
+    with pytest.raises(SystemExit, match=r"rows\.json: resolution\[0\] lacks nodes"):
+        accuracy_study.main(["--replot", str(bad), "--figures", str(good)])
+    bad.write_text("{not json")
+    with pytest.raises(SystemExit, match=r"rows\.json: not a readable JSON file"):
+        accuracy_study.main(["--replot", str(bad), "--figures", str(good)])
+    with pytest.raises(SystemExit, match=r"missing\.json: no such file"):
+        accuracy_study.main(["--replot", str(tmp_path / "missing.json"), "--figures", str(good)])
+    assert {p.name: p.read_bytes() for p in good.iterdir()} == before  # nothing replaced, no temporary left
