@@ -206,7 +206,35 @@ NODES_LABEL = r"nodes $N$"
 TIME_LABEL = r"median wall time $t$ (s)"
 
 
-def plot_resolution(rows):
+def provenance(facts):
+    """One line of a figure: when and at which code the data were measured, and the load then.
+
+    Parameters
+    ----------
+    facts : dict or None
+        :func:`energymin.verify.timing.machine_facts` of the run (rows.json's ``"facts"``).
+
+    Returns
+    -------
+    str
+        Empty when nothing is known.
+    """
+    if not facts:
+        return ""
+    parts = []
+    if "date" in facts:
+        parts.append(f"run {facts['date']}")
+    if "energymin" in facts:
+        parts.append(f"energymin {facts['energymin']}")
+    start = facts.get("load average (1, 5, 15 min) at start")
+    end = facts.get("load average (1, 5, 15 min) at end")
+    if start or end:
+        parts.append(f"load average (1, 5, 15 min) {start or '?'} at the start, {end or '?'} at the end: "
+                     "wall times include that load")
+    return "; ".join(parts)
+
+
+def plot_resolution(rows, note=""):
     """The resolution study: error against nodes and time, iterations, evaluations.
 
     Parameters
@@ -215,6 +243,8 @@ def plot_resolution(rows):
         Rows of :func:`energymin.verify.bench.run_bench` (the study's
         "resolution" runs: every problem, several node counts, the settings
         ``{}`` and ``{"solver.gtol": 1e-4}``).
+    note : str
+        A line under the panels (:func:`provenance`).
 
     Returns
     -------
@@ -301,10 +331,12 @@ def plot_resolution(rows):
     for text in legend.get_texts():
         if text.get_text().endswith((": problem", ": quantity", ": settings")):
             text.set_fontweight("bold")
+    if note:
+        fig.supxlabel(note, fontsize=style.NOTE_SIZE, color="0.35")
     return fig
 
 
-def plot_settings(rows):
+def plot_settings(rows, note=""):
     """The settings study: per problem, worst error against time and iterations against nodes.
 
     Parameters
@@ -312,6 +344,8 @@ def plot_settings(rows):
     rows : list of dict
         Rows of :func:`energymin.verify.bench.run_bench` for the solving
         problems with several settings at a few node counts.
+    note : str
+        A line under the title (:func:`provenance`).
 
     Returns
     -------
@@ -373,7 +407,8 @@ def plot_settings(rows):
     fig.legend(handles=handles, loc="outside lower center", ncol=max(1, min(len(handles), int(width / 2.8))), fontsize=style.NOTE_SIZE + 1,
                frameon=False)
     fig.suptitle("Solver settings at " + " and ".join(map(str, node_counts)) + " nodes: each line joins a "
-                 "setting's runs (node counts written by the first setting's points)", fontsize=style.TITLE_SIZE)
+                 "setting's runs (node counts written by the first setting's points)" + (f"\n{note}" if note else ""),
+                 fontsize=style.TITLE_SIZE)
     return fig
 
 
@@ -398,7 +433,9 @@ def write_figures(data, folder):
     figures as they were. Returns the two paths.
     """
     folder = Path(folder)
-    figs = {"resolution.png": plot_resolution(data["resolution"]), "settings.png": plot_settings(data["settings"])}
+    note = provenance(data.get("facts"))
+    figs = {"resolution.png": plot_resolution(data["resolution"], note),
+            "settings.png": plot_settings(data["settings"], note)}
     for fig in figs.values():
         fig.canvas.draw()  # lay out (constrained layout) now: errors surface before any file is touched
     return [_write_atomic(folder / name, lambda tmp, f=fig: f.savefig(tmp, dpi=style.DPI, format="png"))

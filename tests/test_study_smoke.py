@@ -238,7 +238,8 @@ def tiny_rows_json(accuracy_study, tmp_path_factory):
     path = folder / "rows.json"
     import json
 
-    path.write_text(json.dumps({"command": "test", "resolution": res, "settings": sets}, default=str))
+    facts = {"date": "2026-12-16 18:00:00 UTC", "load average (1, 5, 15 min) at start": "6.10, 5.00, 4.00"}
+    path.write_text(json.dumps({"command": "test", "facts": facts, "resolution": res, "settings": sets}, default=str))
     return path
 
 
@@ -263,8 +264,12 @@ def test_accuracy_study_replot_draws_from_the_data_without_solving(accuracy_stud
             assert ax.get_xscale() == ax.get_yscale() == "log"
             assert "$N$" in ax.get_xlabel() or ax.get_xlabel() == "median wall time $t$ (s)"
         assert "|q/q_\\mathrm{ref} - 1|" in fig.axes[0].get_ylabel()
+    # when and under which load the times were measured, on the figure
+    note = accuracy_study.provenance(data["facts"])
+    assert "2026-12-16 18:00:00 UTC" in note and "6.10, 5.00, 4.00 at the start" in note
     # the error panel: the small force at both settings and the sphere
-    res = accuracy_study.plot_resolution(data["resolution"])
+    res = accuracy_study.plot_resolution(data["resolution"], note)
+    assert res.get_supxlabel() == note
     drawn = {look[0] for look in _looks(res.axes[0])}
     assert drawn == {"small_force|pole_height|default", "small_force|pole_height|gtol=0.0001", "sphere|energy|default"}
 
