@@ -146,7 +146,7 @@ SETTING_LOOKS = {
     "history=5": ("C1", "s", "L-BFGS history 5"),
     "history=10": ("C2", "^", "L-BFGS history 10"),
     "history=20": ("C8", "P", "L-BFGS history 20"),
-    "history=40": ("C3", "v", "L-BFGS history 40"),
+    "history=40": ("C3", "v", "L-BFGS history 40 (as the default)"),
     "distribution=uniform": ("C4", "D", "uniform nodes"),
     "precondition=diagonal": ("C5", "X", "diagonal preconditioner"),
     "method=trust-krylov": ("C6", "*", "trust-region Newton-Krylov"),
@@ -254,7 +254,7 @@ def plot_resolution(rows, note=""):
         dashed and open: gtol 1e-4; the iteration and evaluation lines
         carry the marker "." (so no two series look alike). Errors
         below :data:`ROUNDING` (exact to rounding) are left out and named in
-        a note; the time panel shows only problems that solve.
+        the legend; the time panel shows only problems that solve.
     """
     from matplotlib.lines import Line2D  # lazy: matplotlib only when a figure is drawn
 
@@ -308,9 +308,6 @@ def plot_resolution(rows, note=""):
     ax_i.set_title("(c) minimiser iterations", fontsize=style.TITLE_SIZE)
     ax_e.set_title("(d) energy evaluations", fontsize=style.TITLE_SIZE)
     notes = hidden + ([f"{', '.join(not_solving)}: no solve, not in (b)-(d)"] if not_solving else [])
-    if notes:
-        ax_n.text(0.02, 0.02, "\n".join(notes), transform=ax_n.transAxes, fontsize=style.NOTE_SIZE, va="bottom",
-                  color="0.35")
 
     handles = [Line2D([], [], ls="none", label="colour: problem")]
     for name in dict.fromkeys(r["problem"] for r in rows):
@@ -326,10 +323,13 @@ def plot_resolution(rows, note=""):
         handles.append(Line2D([], [], color="0.3", ls=look["ls"], marker="o", fillstyle=look["fillstyle"],
                               label=look["text"]))
     handles.append(Line2D([], [], **style.MARK, label="1% and 0.1%"))
+    if notes:
+        handles.append(Line2D([], [], ls="none", label="not drawn"))
+        handles += [Line2D([], [], ls="none", label=text) for text in notes]
     legend = fig.legend(handles=handles, loc="outside right upper", fontsize=style.NOTE_SIZE + 1, frameon=False,
                         handlelength=2.6)
     for text in legend.get_texts():
-        if text.get_text().endswith((": problem", ": quantity", ": settings")):
+        if text.get_text().endswith((": problem", ": quantity", ": settings")) or text.get_text() == "not drawn":
             text.set_fontweight("bold")
     if note:
         fig.supxlabel(note, fontsize=style.NOTE_SIZE, color="0.35")
@@ -393,10 +393,12 @@ def plot_settings(rows, note=""):
         _log_axes(ax_t)
         _log_axes(ax_i, node_counts)
         _targets(ax_t, note=(j == ncol - 1))
-        ax_t.set_ylim(top=max(ax_t.get_ylim()[1], 2 * TARGETS[0][0]))
         ax_t.set_title(name.replace("_", " "), fontsize=style.TITLE_SIZE)
         ax_t.set_xlabel(TIME_LABEL)
         ax_i.set_xlabel(NODES_LABEL)
+    worst = [worst_error(r) for r in rows if worst_error(r) > ROUNDING]
+    if worst:  # one range for the shared error axes: every point and both targets inside
+        axes[0, 0].set_ylim(0.5 * min(worst + [TARGETS[-1][0]]), 2.0 * max(worst + [TARGETS[0][0]]))
     axes[0, 0].set_ylabel("worst relative error\n" + r"$\max_q |q/q_\mathrm{ref} - 1|$")
     axes[1, 0].set_ylabel("minimiser iterations")
     handles = [Line2D([], [], color=c, marker=m, lw=1.0, markersize=6, label=text) for c, m, text in looks.values()]
@@ -419,6 +421,9 @@ def _write_atomic(path, write):
     os.close(fd)
     try:
         write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary new file (mkstemp's are private)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
