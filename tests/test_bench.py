@@ -64,6 +64,17 @@ def test_plot_writes_png(rows, tmp_path):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_plot_gives_every_error_series_its_own_look(rows):
+    """No two plotted error series share colour, marker and line style (issue 13:
+    the figure reused colours across series)."""
+    looks = bench.plot_looks(rows)
+    keys = [(v["color"], v["marker"], v["ls"]) for v in looks.values()]
+    assert len(looks) >= 4 and len(set(keys)) == len(keys)
+    two = [dict(r, label="gtol=0.0001") for r in rows] + rows
+    looks2 = bench.plot_looks(two)
+    assert len({(v["color"], v["marker"], v["ls"]) for v in looks2.values()}) == len(looks2)
+
+
 def test_reference_values_richardson_only_when_clean():
     # q = 1 + 1/N^2: clean second order, extrapolates to 1.
     vals = {n: {"q": 1.0 + 1.0 / n**2} for n in (100, 200, 400)}

@@ -401,43 +401,72 @@ def format_table(rows, target=TARGET_ERROR):
     return "\n".join(out)
 
 
+def plot_looks(rows):
+    """A distinct look per plotted error series: colour per problem, marker per
+    quantity, line style per settings label.
+
+    Returns
+    -------
+    dict of (problem, label, quantity) -> dict of matplotlib line keywords
+    """
+    colours = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]
+    markers = "osD^v<>phX*"
+    lines = ["-", "--", ":", "-."]
+    groups = _groups(rows)
+    problems = list(dict.fromkeys(name for name, _ in groups))
+    labels = list(dict.fromkeys(label for _, label in groups))
+    quantities = list(dict.fromkeys(q for rs in groups.values() for q in rs[0]["values"]))
+    looks = {}
+    for (name, label), rs in groups.items():
+        for q in rs[0]["values"]:
+            i, j, k = problems.index(name), quantities.index(q), labels.index(label)
+            looks[(name, label, q)] = dict(
+                color=colours[i % len(colours)], marker=markers[j % len(markers)],
+                ls=lines[k % len(lines)], mfc="none" if k else None,
+                # past 10 problems, 11 quantities or 4 settings the cycles repeat: a darker shade
+                alpha=1.0 if (i < len(colours) and j < len(markers) and k < len(lines)) else 0.6,
+            )
+    return looks
+
+
 def plot_bench(rows, path):
     """Log-log panels as PNG: |error| against nodes and against median wall
     time, iterations and energy evaluations against nodes.
 
-    One line per problem, quantity and settings. Drawn on a
-    :class:`matplotlib.figure.Figure` with an Agg canvas (no pyplot).
+    One line per problem, quantity and settings, each with its own look
+    (:func:`plot_looks`: colour the problem, marker the quantity, line style
+    the settings), and one legend for the figure, outside the panels. Drawn
+    on a :class:`matplotlib.figure.Figure` with an Agg canvas (no pyplot).
     Returns the path written.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib only when a figure is drawn (start-up time)
     from matplotlib.figure import Figure  # lazy: matplotlib only when a figure is drawn (start-up time)
     from matplotlib.ticker import NullFormatter  # lazy: matplotlib only when a figure is drawn (start-up time)
 
-    fig = Figure(figsize=(12, 9), layout="constrained")
+    fig = Figure(figsize=(14, 9), layout="constrained")
     FigureCanvasAgg(fig)
     (ax_n, ax_t), (ax_i, ax_e) = fig.subplots(2, 2)
-    markers = "osd^v<>phX*"
-    k = 0
+    looks = plot_looks(rows)
     for (name, label), rs in _groups(rows).items():
         tag = name if label == "default" else f"{name} [{label}]"
         nodes = [r["nodes"] for r in rs]
         for q in rs[0]["values"]:
             err = numpy.array([abs(r["errors"][q]) for r in rs])
             err = numpy.where(err > 0, err, numpy.nan)
-            style = dict(marker=markers[k % len(markers)], label=f"{tag}: {q}")
-            ax_n.loglog(nodes, err, **style)
-            ax_t.loglog([r["median_s"] for r in rs], err, **style)
-            k += 1
+            look = looks[(name, label, q)]
+            ax_n.loglog(nodes, err, label=f"{tag}: {_label(name, q)}", **look)
+            ax_t.loglog([r["median_s"] for r in rs], err, **look)
         if any(r["iterations"] for r in rs):
-            ax_i.loglog(nodes, [max(r["iterations"], 1) for r in rs], marker="o", label=tag)
-            ax_e.loglog(nodes, [max(r["evaluations"], 1) for r in rs], marker="o", label=tag)
-    for ax, xlabel in ((ax_n, "nodes"), (ax_t, "median wall time (s)")):
+            look = dict(looks[(name, label, next(iter(rs[0]["values"])))], marker="o")
+            ax_i.loglog(nodes, [max(r["iterations"], 1) for r in rs], **look)
+            ax_e.loglog(nodes, [max(r["evaluations"], 1) for r in rs], **look)
+    for ax, xlabel in ((ax_n, "nodes $N$"), (ax_t, "median wall time $t$ (s)")):
         ax.axhline(TARGET_ERROR, color="0.5", ls="--", lw=0.8)
         ax.axhline(0.1 * TARGET_ERROR, color="0.5", ls="-.", lw=0.8)
         ax.set_xlabel(xlabel)
-        ax.set_ylabel("|relative error|")
-    for ax, ylabel in ((ax_i, "iterations"), (ax_e, "energy + gradient evaluations")):
-        ax.set_xlabel("nodes")
+        ax.set_ylabel(r"relative error $|q/q_\mathrm{ref} - 1|$")
+    for ax, ylabel in ((ax_i, "minimiser iterations"), (ax_e, "energy and gradient evaluations")):
+        ax.set_xlabel("nodes $N$")
         ax.set_ylabel(ylabel)
     node_counts = sorted({r["nodes"] for r in rows})
     for ax in (ax_n, ax_i, ax_e):
@@ -446,12 +475,12 @@ def plot_bench(rows, path):
     for ax in (ax_n, ax_t, ax_i, ax_e):
         ax.grid(True, which="both", lw=0.3)
     ax_t.axvline(0.3, color="0.5", ls=":", lw=0.8)
-    ax_n.legend(fontsize="x-small", ncol=2)
-    ax_i.legend(fontsize="x-small")
-    ax_n.set_title("error against nodes (dashed 1%, dash-dot 0.1%)")
-    ax_t.set_title("error against median wall time (dotted: 0.3 s)")
-    ax_i.set_title("minimiser iterations (all stages)")
-    ax_e.set_title("energy evaluations")
+    fig.legend(*ax_n.get_legend_handles_labels(), loc="outside right upper", fontsize="x-small",
+               title="problem [settings]: quantity\n(iterations: the problem's colour)", title_fontsize="x-small")
+    ax_n.set_title("(a) error against nodes (dashed 1%, dash-dot 0.1%)")
+    ax_t.set_title("(b) error against median wall time (dotted: 0.3 s)")
+    ax_i.set_title("(c) minimiser iterations (all stages)")
+    ax_e.set_title("(d) energy evaluations")
     path = Path(path)
     fig.savefig(path, dpi=110)
     return path
