@@ -40,7 +40,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from energymin.output.formats import read_csv_table, read_json, read_profile
-from energymin.output.runs import SavedRun
+from energymin.output.runs import SavedRun, read_shapes
 from energymin.output.names import PROFILE_FILE, RESULT_FILE, SUMMARY_FILE, TIMESERIES_FILE
 from energymin.output import style
 from energymin.output.names import SWEEP_FILE
@@ -808,33 +808,32 @@ def load_shapes(outdir: str | os.PathLike) -> list[dict]:
     """The saved shapes of a kinetics run (result.npz): a list of dicts with
     ``t`` and the profile columns, in time order.
 
-    Raises :class:`PlotInputError` naming the file when it is not a result.npz
-    as a kinetics run writes it (truncated, garbled, keys or shapes missing).
+    Read by :func:`energymin.output.runs.read_shapes` (either layout of the
+    file); raises :class:`PlotInputError` naming the file when it is not a
+    result.npz as a kinetics run writes it (truncated, garbled, keys or shapes
+    missing).
     """
 
     path = Path(outdir) / RESULT_FILE
-    cols = ("s", "r", "z", "psi", "H", "C", "phi")
     try:
-        with np.load(path, allow_pickle=False) as f:
-            count = int(f["count"])
-            times = np.asarray(f["t"], dtype=float)
-            if not 0 <= count <= times.size:
-                raise PlotInputError(f"{path}: count = {count} shapes but {times.size} times")
-            shapes = [{"t": float(times[k]), **{c: np.asarray(f[f"{c}_{k}"], dtype=float) for c in cols}}
-                      for k in range(count)]
-    except PlotInputError:
-        raise
+        saved = read_shapes(path)
     except KeyError as exc:
         raise PlotInputError(f"{path}: not a result.npz of energymin (no array {exc})") from None
-    except (OSError, ValueError, TypeError, EOFError, zipfile.BadZipFile, NotImplementedError, RuntimeError,
-            zlib.error, struct.error) as exc:
+    except (OSError, ValueError, TypeError, IndexError, EOFError, zipfile.BadZipFile, NotImplementedError,
+            RuntimeError, zlib.error, struct.error) as exc:
         # a damaged zip archive: zipfile reads a flipped compression-method byte as an
         # unsupported method (NotImplementedError), an encryption flag as RuntimeError
         raise PlotInputError(f"{path}: not a readable result.npz ({type(exc).__name__}: {exc})") from None
-    for k, sh in enumerate(shapes):
-        n = sh["r"].shape
-        if len(n) != 1 or n[0] < 2 or any(sh[c].shape != n for c in cols):
+    m = saved.t.size
+    tables = list(saved.columns.values())
+    if saved.t.ndim != 1 or saved.nodes.shape != (m,) or any(a.ndim != 2 or a.shape != tables[0].shape
+                                                             or a.shape[0] != m for a in tables):
+        raise PlotInputError(f"{path}: {saved.nodes.size} shapes but {m} times, or tables of different shapes")
+    for k in range(m):
+        if not 2 <= saved.nodes[k] <= tables[0].shape[1]:
             raise PlotInputError(f"{path}: shape {k} has columns of different lengths or fewer than 2 nodes")
+    shapes = [saved.shape(k) for k in range(m)]
+    for k, sh in enumerate(shapes):
         if not (np.isfinite(sh["t"]) and np.all(np.isfinite(sh["r"])) and np.all(np.isfinite(sh["z"]))):
             raise PlotInputError(f"{path}: shape {k} has non-finite t, r or z")
     return shapes
