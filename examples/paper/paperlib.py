@@ -10,11 +10,20 @@ numbers its claims need) into the output folder.
 ``--quick`` lowers the resolution (40 nodes, 120 s steps, fewer parameter
 values) so that the test suite can run every script in seconds; the numbers
 it gives are for the tests' qualitative checks only.
+
+``--cache DIR`` keeps every run a script makes (its time series, saved and
+final shapes, or a static solve's numbers) in DIR, one JSON file per run
+named by the scene and a key (:func:`run_key`: the SHA-256 of the scene and
+of the engine's source without the modules that only draw), and reads a run
+from there instead of solving it again.  A figure can so be redrawn after a
+change to its drawing code in seconds; a change to the scene or the engine
+makes a new key, and the run is solved again.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import shutil
@@ -22,6 +31,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy
 
@@ -32,9 +42,11 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 
-from energymin.physics import closed_forms
+import energymin  # noqa: E402
+from energymin.physics import closed_forms  # noqa: E402
 from energymin.solvers import equilibrium  # noqa: E402
-from energymin.scene import load_scene, with_changes  # noqa: E402
+from energymin.scene import load_scene, scene_to_dict, with_changes  # noqa: E402
+from energymin.output.provenance import scene_hash  # noqa: E402
 from energymin.app.simulate import simulate  # noqa: E402
 from energymin.physics.units import KBT  # noqa: E402
 
@@ -67,13 +79,86 @@ def calibration_label():
 
 
 def parse_args(doc, argv=None, extra=None):
-    """The figure scripts' options; ``extra(parser)`` adds a script's own."""
+    """The figure scripts' options; ``extra(parser)`` adds a script's own.
+
+    ``--cache DIR`` sets the folder of the run cache (:data:`CACHE`) for the
+    rest of the process; without it nothing is cached."""
     ap = argparse.ArgumentParser(description=doc.strip().split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="low resolution, few parameter values (tests)")
     ap.add_argument("-o", "--output", default=str(DEFAULT_OUT), help="folder for figN.png and figN.json")
+    ap.add_argument("--cache", default=None,
+                    help="folder that keeps every run (reused while the scene and the engine are unchanged)")
     if extra is not None:
         extra(ap)
-    return ap.parse_args(argv)
+    args = ap.parse_args(argv)
+    CACHE["folder"] = None if args.cache is None else Path(args.cache)
+    return args
+
+
+# ------------------------------------------------------------------ the run cache
+#: The run cache: its folder (None: off) and the counts of runs solved and
+#: read since the last :func:`reset_counts`.
+CACHE = {"folder": None, "solved": 0, "read": 0}
+
+#: Modules of the package that only draw: a change to them does not change a
+#: run, so they are left out of :func:`engine_hash`.
+DRAWING_ONLY = ("output/plot.py", "output/style.py")
+#: Folders a run never imports (the command line's comparisons and bench).
+NOT_IN_A_RUN = ("verify/",)
+
+
+def engine_hash():
+    """SHA-256 (hex) of the energymin source a run depends on: every .py file
+    (sorted by path) but :data:`DRAWING_ONLY` and :data:`NOT_IN_A_RUN`."""
+    h = hashlib.sha256()
+    root = Path(energymin.__file__).resolve().parent
+    for f in sorted(root.rglob("*.py")):
+        rel = f.relative_to(root).as_posix()
+        if rel in DRAWING_ONLY or rel.startswith(NOT_IN_A_RUN):
+            continue
+        h.update(rel.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def run_key(scene, kind):
+    """Cache key of one run (20 hex digits): its kind ("kinetics" or
+    "static"), the scene's hash and :func:`engine_hash`."""
+    text = json.dumps({"kind": kind, "scene": scene_hash(scene_to_dict(scene)), "engine": engine_hash()},
+                      sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def reset_counts():
+    CACHE["solved"] = CACHE["read"] = 0
+
+
+def _cache_path(scene, kind):
+    folder = CACHE["folder"]
+    return None if folder is None else folder / f"{scene.name}_{kind}_{run_key(scene, kind)}.json"
+
+
+def _cache_read(path):
+    if path is None or not path.exists():
+        return None
+    CACHE["read"] += 1
+    log(f"from the cache: {path.name}")
+    return json.loads(path.read_text())
+
+
+def _cache_write(path, record):
+    """Write one run's record atomically (a finished file or none)."""
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(record, default=_json_default) + "\n")
+    tmp.replace(path)
+
+
+def _arrays(d):
+    """A shape dict read from JSON with its lists made (n,) float arrays."""
+    return {k: (numpy.asarray(v, float) if isinstance(v, list) else v) for k, v in d.items()}
 
 
 def base(name, quick, changes=None):
@@ -84,14 +169,28 @@ def base(name, quick, changes=None):
 
 
 def solve(scene):
-    """equilibrium.solve with a log line (the scene must be static)."""
-    t0 = time.perf_counter()
-    eq = equilibrium.solve(scene)
+    """equilibrium.solve with a log line (the scene must be static).
+
+    Returns a :class:`types.SimpleNamespace` with what the figures read of
+    the equilibrium: ``converged`` (bool), ``pole_height`` (nm),
+    ``pole_force`` (pN or None), ``message``, ``iterations`` and
+    ``wall_time_s``; read from the run cache when it holds this run."""
+    path = _cache_path(scene, "static")
+    rec = _cache_read(path)
+    if rec is None:
+        t0 = time.perf_counter()
+        eq = equilibrium.solve(scene)
+        rec = {"converged": bool(eq.converged), "pole_height": float(eq.pole_height),
+               "pole_force": None if eq.pole_force is None else float(eq.pole_force),
+               "message": eq.message, "iterations": int(eq.iterations),
+               "wall_time_s": time.perf_counter() - t0}
+        CACHE["solved"] += 1
+        _cache_write(path, rec)
     log(f"{scene.name} static: {_describe(scene)} "
         f"{'F' if scene.force is not None else 'pole'}="
-        f"{scene.force.value if scene.force is not None else scene.pole.height:g} -> converged {eq.converged}, "
-        f"{eq.iterations} it, {time.perf_counter() - t0:.1f} s")
-    return eq
+        f"{scene.force.value if scene.force is not None else scene.pole.height:g} -> converged {rec['converged']}, "
+        f"{rec['iterations']} it, {rec['wall_time_s']:.1f} s")
+    return SimpleNamespace(**rec)
 
 
 def kinetics(scene):
@@ -100,8 +199,23 @@ def kinetics(scene):
     Keys: ``rows`` (the time series, list of dicts), ``shapes`` (saved
     shapes), ``final`` (r, z, psi, phi, C of the last shape), ``ok``,
     ``stop_reason``, ``first_overhang_t``, ``neck_at_overhang`` (nm),
-    ``wall_time_s``.  The run's work folder is temporary.
+    ``wall_time_s``.  The run's work folder is temporary.  Read from the
+    run cache when it holds this run (``wall_time_s`` is then the time the
+    run took when it was solved).
     """
+    path = _cache_path(scene, "kinetics")
+    rec = _cache_read(path)
+    if rec is not None:
+        rec["shapes"] = [_arrays(sh) for sh in rec["shapes"]]
+        rec["final"] = _arrays(rec["final"])
+        return rec
+    rec = _kinetics(scene)
+    CACHE["solved"] += 1
+    _cache_write(path, rec)
+    return rec
+
+
+def _kinetics(scene):
     work = Path(tempfile.mkdtemp(prefix="energymin-paper-"))
     try:
         run = simulate(scene, work / "run", progress=False)
