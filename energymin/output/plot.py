@@ -64,6 +64,8 @@ __all__ = [
     "phase_map_figure",
     "zoom_radius",
     "zoom_window",
+    "sequence_window",
+    "color_limits",
     "feature_extent",
     "is_straight_tube",
     "COLOR_LABELS",
@@ -320,6 +322,16 @@ def _clim(values: np.ndarray) -> tuple[float, float]:
         pad = abs(lo) * 0.05 or 0.05
         lo, hi = lo - pad, hi + pad
     return lo, hi
+
+
+def color_limits(values) -> tuple[float, float]:
+    """The fitted range of a colour scale: the finite values' range (padded when
+    uniform), as every profile figure uses; ``values`` of any shape."""
+    v = np.asarray(values, float).ravel()
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        raise ValueError("color_limits: no finite value")
+    return _clim(v)
 
 
 def colorbar_label(name: str, lo: float | None = None, hi: float | None = None) -> str:
@@ -905,7 +917,8 @@ def _sequence_axes(chosen, colorbar_room=1.6):
     return fig.subplots(1, len(chosen), sharey=True, squeeze=False)[0]
 
 
-def plot_shape_sequence(result, axes=None, color_by="phi", max_shapes=8, events=None):
+def plot_shape_sequence(result, axes=None, color_by="phi", max_shapes=8, events=None, *,
+                        titles=None, window=None, clim=None):
     """Shapes of a kinetics run in small panels, each with its own r axis, at equal aspect.
 
     Parameters
@@ -921,6 +934,16 @@ def plot_shape_sequence(result, axes=None, color_by="phi", max_shapes=8, events=
     events : dict, optional
         summary.json's "events": the first-overhang and stop shapes are
         always drawn and their panels say so.
+    titles : sequence of str, optional
+        One title per shape, in place of its time (shapes of different runs,
+        e.g. the paper figures'; then every shape is drawn, at most
+        ``max_shapes``, and a shape needs no ``t``).
+    window : (3,) float, optional
+        (half-width, z low, z high) in nm, one window shared with other
+        panels; by default :func:`sequence_window` of the drawn shapes.
+    clim : (2,) float, optional
+        Colour limits shared with other panels; by default the drawn
+        shapes' range (:func:`color_limits`).
 
     Returns
     -------
@@ -932,16 +955,21 @@ def plot_shape_sequence(result, axes=None, color_by="phi", max_shapes=8, events=
     shapes = _shapes_of(result)
     events = events or {}
     t_oh, t_stop = events.get("first_overhang_t"), events.get("stop_t")
-    chosen = [shapes[k] for k in pick_shapes(shapes, max_shapes, (t_oh, t_stop))]
+    if titles is not None:
+        if len(titles) != len(shapes) or len(shapes) > max_shapes:
+            raise ValueError(f"titles: {len(titles)} given for {len(shapes)} shapes (at most {max_shapes})")
+        chosen = list(shapes)
+    else:
+        chosen = [shapes[k] for k in pick_shapes(shapes, max_shapes, (t_oh, t_stop))]
     if axes is None:
         axes = _sequence_axes(chosen)
-    half, zlo, zhi = sequence_window(chosen)
+    half, zlo, zhi = sequence_window(chosen) if window is None else window
     values = np.concatenate([np.asarray(sh.get(color_by, np.full(len(sh["r"]), np.nan)), float)
                              for sh in chosen])
     finite = bool(np.isfinite(values).any())
-    lims = _clim(values[np.isfinite(values)]) if finite else None
+    lims = (color_limits(values) if clim is None else tuple(clim)) if finite else None
     arts = []
-    for ax, sh in zip(axes, chosen):
+    for k, (ax, sh) in enumerate(zip(axes, chosen)):
         r, z = np.asarray(sh["r"], float), np.asarray(sh["z"], float)
         c = np.asarray(sh[color_by], float) if finite and color_by in sh else None
         arts.append(_profile_line(ax, r, z, c, style.CMAP, lims, 1.6))
@@ -957,7 +985,7 @@ def plot_shape_sequence(result, axes=None, color_by="phi", max_shapes=8, events=
         if t_stop is not None and sh["t"] == t_stop:
             reason = str(events.get("stop_reason") or "")
             tags.append("pinch-off" if reason.startswith("pinch") else "stop")
-        title = f"$t$ = {sh['t']:g} s" + ("\n" + ", ".join(tags) if tags else "")
+        title = titles[k] if titles is not None else f"$t$ = {sh['t']:g} s" + ("\n" + ", ".join(tags) if tags else "")
         arts.append(ax.set_title(title, fontsize=style.NOTE_SIZE + 1))
     axes[0].set_ylabel(style.label("z"))
     return arts
