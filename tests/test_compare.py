@@ -354,3 +354,43 @@ def test_declared_sign_flips_restore_agreement_and_are_detected(tmp_path, bleb_r
     q = profile_files.read_profile(edge_first, order="pole-first")
     assert any("--order edge-first" in w for w in q.warnings)
     assert profile_files.read_profile(edge_first, order="edge-first").warnings == ()
+
+
+# (7) the figure of --plot: equal aspect, a zoom sized to the bud, the style's symbols ---
+def test_compare_figure_zooms_onto_the_bud_at_equal_aspect(tmp_path):
+    """A 60 nm cap on a 2000 nm patch against the same cap 1% taller: the whole
+    profiles and a zoom onto the cap, both drawn at equal aspect (the axes box
+    in pixels has the data window's shape), labelled with the style's symbols;
+    the zoom holds the whole cap and the cortex and is within a few cap sizes;
+    the title gives the measured differences."""
+    Rc, r_edge = 60.0, 2000.0
+    t = np.linspace(0.0, 2.0, 120)
+    r_cap, z_cap = Rc * np.sin(t), Rc * (np.cos(t) - np.cos(2.0))
+    r = np.concatenate([r_cap, np.linspace(r_cap[-1], r_edge, 80)[1:]])
+    z = np.concatenate([z_cap, np.zeros(79)])
+    files = []
+    for name, scale in (("a.csv", 1.0), ("b.csv", 1.01)):
+        f = tmp_path / name
+        np.savetxt(f, np.column_stack([r, scale * z]), delimiter=",", header="r,z", comments="")
+        files.append(f)
+    pa, pb = (profile_files.read_profile(f) for f in files)
+    res = compare.compare_runs(pa, pb)
+    fig = compare.compare_figure(pa, pb, result=res)
+    fig.canvas.draw()
+    whole, zoom = fig.axes
+    for ax in (whole, zoom):
+        assert ax.get_xlabel() == "$r$ (nm)" and ax.get_ylabel() == "$z$ (nm)"
+        assert ax.get_aspect() == 1.0
+        box = ax.get_window_extent()
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        assert box.height / box.width == pytest.approx((y1 - y0) / (x1 - x0), rel=0.02)
+        np.testing.assert_allclose(ax.lines[1].get_ydata(), 1.01 * z)  # B as read, not rescaled
+    (x0, x1), (y0, y1) = zoom.get_xlim(), zoom.get_ylim()
+    top = 1.01 * z.max()
+    assert x0 == 0.0 and Rc < x1 < 5 * 2 * Rc and y0 <= 0.0 and top < y1 < 5 * top  # the cap, not the patch
+    assert whole.get_xlim()[1] >= r_edge
+    assert f"max normal distance {res['max_normal_distance']:.3g} nm" in fig.get_suptitle()
+    assert res["max_normal_distance"] == pytest.approx(0.01 * z.max(), rel=0.05)
+    # the command writes the same figure
+    png = compare.plot_compare(pa, pb, tmp_path / "cmp.png", result=res)
+    assert png.read_bytes()[:4] == b"\x89PNG"

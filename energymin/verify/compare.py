@@ -36,7 +36,8 @@ from typing import Any
 import numpy
 
 from energymin.output.formats import write_json
-from energymin.output.plot import zoom_radius
+from energymin.output import style
+from energymin.output.plot import zoom_radius, zoom_window
 from energymin.physics.profile import angles_from_points
 from energymin.scene import SceneError, load_scene, scene_from_dict
 from energymin.solvers.equilibrium import neck_radius
@@ -45,7 +46,7 @@ from energymin.verify.distance import max_normal_distance
 from energymin.verify.profile_energy import as_scene, energy_and_profile, evaluation_nodes
 from energymin.verify.profile_files import CompareInputError, ProfileData, parse_columns, read_profile
 
-__all__ = ["compare_runs", "exceeded", "format_table", "plot_compare", "cli"]
+__all__ = ["compare_runs", "exceeded", "format_table", "plot_compare", "compare_figure", "cli"]
 
 
 def _rel(a, b):
@@ -228,8 +229,15 @@ def format_table(result):
     return "\n".join(lines)
 
 
-def plot_compare(a, b, path, labels=None, dpi=150):
+def plot_compare(a, b, path, labels=None, dpi=style.DPI, result=None):
     """Overlay two profiles (r, z; equal aspect) and write a PNG.
+
+    The whole profiles in one panel; when the feature is small on the patch
+    (:func:`energymin.output.plot.zoom_radius` of either), a second panel
+    zooms onto it, r from 0 to the larger of the two zoom radii, at equal
+    aspect, never stretched (:func:`energymin.output.plot.zoom_window`).
+    Symbols, units, the cortex line and the marks come from
+    :mod:`energymin.output.style`.
 
     Parameters
     ----------
@@ -239,42 +247,57 @@ def plot_compare(a, b, path, labels=None, dpi=150):
     labels : (str, str), optional
         Legend entries (default: the sources).
     dpi : int
+    result : dict, optional
+        :func:`compare_runs`' result: the title then gives the pole heights'
+        relative difference and the maximum normal distance.
 
     Returns
     -------
     Path
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib only when a figure is drawn (start-up time)
-    from matplotlib.figure import Figure  # lazy: matplotlib only when a figure is drawn (start-up time)
+    fig = compare_figure(a, b, labels=labels, result=result)
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    return path
 
 
+def compare_figure(a, b, labels=None, result=None):
+    """The figure :func:`plot_compare` writes (a matplotlib Figure, Agg canvas)."""
     labels = labels or (a.source, b.source)
-    zooms = [zoom_radius({"s": p.s, "r": p.r, "z": p.z}) for p in (a, b)]
-    zoom = None if None in zooms else max(zooms)
+    profiles = [{"s": p.s, "r": p.r, "z": p.z} for p in (a, b)]
+    zooms = [zoom_radius(p) for p in profiles]
+    zoom = max((z for z in zooms if z is not None), default=None)
     ncols = 2 if zoom is not None else 1
-    fig = Figure(figsize=(6.4 * ncols, 4.8), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = style.new_figure(style.PANEL_WIDTH * ncols + 0.6, style.PANEL_HEIGHT + 0.4)
     axes = fig.subplots(1, ncols, squeeze=False)[0]
     for k, ax in enumerate(axes):
         ax.plot(a.r, a.z, color="C0", lw=2.0, label=labels[0])
         ax.plot(b.r, b.z, color="C3", lw=1.0, ls="--", label=labels[1])
-        ax.axhline(0.0, color="0.6", lw=0.8, zorder=0)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("r (nm)")
-        ax.set_ylabel("z (nm)")
-        if k == 1:
-            zmax = max(float(numpy.max(a.z)), float(numpy.max(b.z)), 0.0)
-            zmin = min(float(numpy.min(a.z)), float(numpy.min(b.z)), 0.0)
-            pad = 0.1 * max(zoom, zmax - zmin)
-            ax.set_xlim(0.0, zoom)
-            ax.set_ylim(zmin - pad, zmax + pad)
-            ax.set_aspect("equal", adjustable="box")
-            ax.set_title("zoom")
+        ax.axhline(0.0, **style.CORTEX)
+        ax.set_xlabel(style.label("r"))
+        ax.set_ylabel(style.label("z"))
+        if k == 0:
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_title("whole profiles", fontsize=style.TITLE_SIZE)
+            ax.legend(fontsize=style.NOTE_SIZE, loc="best")
         else:
-            ax.legend(fontsize="small", loc="best")
-    path = Path(path)
-    fig.savefig(path, dpi=dpi)
-    return path
+            wins = [zoom_window(p, zoom) for p in profiles]
+            zlo = min(w[1][0] for w in wins)
+            zhi = max(w[1][1] for w in wins)
+            ax.set_aspect("equal", adjustable="box")
+            ax.set_xlim(0.0, zoom)
+            ax.set_ylim(zlo, zhi)
+            ax.set_title(f"zoom: {style.symbol('r')} < {zoom:.0f} nm (equal aspect)", fontsize=style.TITLE_SIZE)
+    if result is not None:
+        d, rel = result.get("max_normal_distance"), result.get("pole_height_rel_diff")
+        parts = []
+        if rel is not None:
+            parts.append(f"{style.symbol('pole_height')}: B - A = {rel:+.3g} relative")
+        if d is not None:
+            parts.append(f"max normal distance {d:.3g} nm")
+        if parts:
+            fig.suptitle("; ".join(parts), fontsize=style.TITLE_SIZE)
+    return fig
 
 
 # --------------------------------------------------------------------------------------
@@ -325,7 +348,7 @@ def cli(args, out=None, err=None):
     if args.json:
         write_json(args.json, result)
     if args.plot:
-        plot_compare(pa, pb, args.plot)
+        plot_compare(pa, pb, args.plot, result=result)
     if bad:
         print(f"energymin: compare: tolerance {args.tolerance:g} exceeded: {'; '.join(bad)}", file=err)
         return 1
