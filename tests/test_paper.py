@@ -8,7 +8,9 @@ too coarse for those (docs/paper.md has the full-mode measurements).
 
 import json
 import math
+import re
 
+import numpy
 import pytest
 
 from energymin.scene import load_scene
@@ -28,15 +30,96 @@ def load(name):
 
 
 def run(name, tmp_path):
-    """One figure script in quick mode, through make_all (so make_all is run too)."""
-    timings = make_all().main(["--quick", "-o", str(tmp_path), "--only", name])
+    """One figure script in quick mode, through make_all (so make_all is run too),
+    its figure checked by eye's rules (:func:`check_figure`)."""
+    ma = make_all()
+    timings = ma.main(["--quick", "-o", str(tmp_path), "--only", name])
     assert timings[name]["quick"] is True and timings[name]["wall_time_s"] > 0
     assert json.loads((tmp_path / "timings.json").read_text()) == timings
     png, js = tmp_path / f"{name}.png", tmp_path / f"{name}.json"
     assert png.stat().st_size > 20000
     data = json.loads(js.read_text())
     assert data["quick"] is True
+    if name != "calibrate_joint":
+        check_figure(ma.pl.DRAWN[name])
     return data
+
+
+# ---------------------------------------------------------------- the figures' looks
+#: Names of the scripts' old labels that a reader could not decode: TOML and
+#: code names instead of symbols, the seed's undefined z_c and phi_c, offsets.
+RAW_NAMES = re.compile(r"\bphi_c\b|\bz_c\b|\bzeta\s*=|\bk_lin\b|\^2|\bphi\b|\boffset|exaggerated")
+
+
+def _texts(fig):
+    """(what, Text or Legend) of everything written on ``fig`` that a reader reads
+    (tick labels only where their tick is inside the axis' view: only those are drawn)."""
+    out = [("figure title", fig._suptitle)] if fig._suptitle is not None else []
+    for sf in fig.subfigs:
+        if sf._suptitle is not None:
+            out.append(("panel title", sf._suptitle))
+    for ax in fig.axes:
+        if not (ax.get_visible() and ax.axison):
+            continue  # a panel left empty (set_axis_off) shows nothing
+        for t in (ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label,
+                  ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()):
+            out.append(("label", t))
+        for k, (labels, lim) in enumerate(((ax.get_xticklabels(which="both"), ax.get_xlim()),
+                                           (ax.get_yticklabels(which="both"), ax.get_ylim()))):
+            lo, hi = sorted(lim)
+            tol = 1e-9 * (hi - lo)
+            out.extend(("tick", t) for t in labels if lo - tol <= t.get_position()[k] <= hi + tol)
+        out.extend(("annotation", t) for t in ax.texts)
+        if ax.get_legend() is not None:
+            out.append(("legend", ax.get_legend()))
+    return [(w, t) for w, t in out
+            if t.get_visible() and (not hasattr(t, "get_text") or t.get_text().strip())]
+
+
+def check_figure(fig):
+    """What one sees of a paper figure, asserted after drawing it.
+
+    Every shape panel (x label "$r$ (nm)") is drawn at equal aspect (its box
+    in pixels has its data window's shape); no label uses a code name the
+    reader cannot decode (:data:`RAW_NAMES`, outside mathtext); nothing
+    written on the figure leaves it (a cut title) or overlaps anything else
+    written on it (titles, axis and tick labels, legends, annotations), and
+    no legend covers another panel."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    shape_axes = [ax for ax in fig.axes if ax.get_xlabel() == "$r$ (nm)"]
+    assert shape_axes, "no shape panel"
+    for ax in shape_axes:
+        assert ax.get_aspect() == 1.0
+        box = ax.get_window_extent(renderer)
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        assert box.height / box.width == pytest.approx((y1 - y0) / (x1 - x0), rel=0.02)
+    texts = _texts(fig)
+    words = [(w, t) for w, t in texts if hasattr(t, "get_text")]
+    words += [("legend entry", t) for w, leg in texts if w == "legend" for t in leg.get_texts() + [leg.get_title()]]
+    for w, t in words:
+        plain = re.sub(r"\$[^$]*\$", "", t.get_text())
+        assert not RAW_NAMES.search(plain), f"{w} {t.get_text()!r}"
+    boxes = [(w, t, t.get_window_extent(renderer)) for w, t in texts]
+    page = fig.bbox
+    for w, t, b in boxes:
+        assert b.x0 >= page.x0 - 1 and b.x1 <= page.x1 + 1 and b.y0 >= page.y0 - 1 and b.y1 <= page.y1 + 1, \
+            f"{w} {getattr(t, 'get_text', lambda: 'legend')()!r} leaves the figure"
+    shrunk = [(w, t, b.expanded(1.0, 1.0).shrunk(0.98, 0.9)) for w, t, b in boxes]
+    for i in range(len(shrunk)):
+        for j in range(i + 1, len(shrunk)):
+            (wa, ta, ba), (wb, tb, bb) = shrunk[i], shrunk[j]
+            assert not ba.overlaps(bb), (f"{wa} {getattr(ta, 'get_text', lambda: 'legend')()!r} overlaps "
+                                        f"{wb} {getattr(tb, 'get_text', lambda: 'legend')()!r}")
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is None:
+            continue
+        lb = leg.get_window_extent(renderer).shrunk(0.98, 0.98)
+        for other in fig.axes:
+            if other is not ax:
+                assert not lb.overlaps(other.get_window_extent(renderer).shrunk(0.98, 0.98)), \
+                    "a legend covers another panel"
 
 
 def test_make_all_covers_every_script_and_every_scene_is_used():
@@ -178,3 +261,65 @@ def test_figS_supplementary(tmp_path):
     fb, ref = s2["alpha 50, beta 1"], s2["no feedback"]
     assert fb["first_overhang_t"] is not None and fb["first_overhang_t"] <= ref["first_overhang_t"]
     assert all(n["converged"] or n["pinch_off"] for grp in g.values() for n in grp)
+
+
+def _cap(R, theta0, r_edge=2000.0, phi_top=0.2):
+    """A spherical cap of radius R (nm) bulging to +z on a flat patch, with
+    phi falling from 1 on the flat to phi_top at the pole."""
+    t = numpy.linspace(0.0, theta0, 80)
+    r_cap, z_cap = R * numpy.sin(t), R * (numpy.cos(t) - numpy.cos(theta0))
+    r = numpy.concatenate([r_cap, numpy.linspace(r_cap[-1], r_edge, 60)[1:]])
+    z = numpy.concatenate([z_cap, numpy.zeros(59)])
+    s = numpy.concatenate([[0.0], numpy.cumsum(numpy.hypot(numpy.diff(r), numpy.diff(z)))])
+    phi = 1.0 - (1.0 - phi_top) * z / z.max()
+    return {"s": s, "r": r, "z": z, "phi": phi}
+
+
+def test_draw_shapes_one_equal_aspect_window_sized_to_the_features():
+    """Two buds of different size on a wide patch: one axes each, at equal
+    aspect, in one window that holds both buds and the cortex but not the
+    patch, one colour scale fitted to both and saying so, the panel's title
+    above them; the figure passes the visual checks."""
+    pl = load("paperlib")
+    big, small = _cap(60.0, 2.2), _cap(40.0, 1.2, phi_top=0.6)
+    fig, ax = pl.new_panels(1, 2, (12, 4))
+    ax[0, 1].set_axis_off()
+    axes, lc = pl.draw_shapes(ax[0, 0], [big, small], ["big", "small"], "(a) two buds")
+    check_figure(fig)
+    assert len(axes) == 2 and [a.get_title() for a in axes] == ["big", "small"]
+    assert axes[0].get_xlim() == axes[1].get_xlim() and axes[0].get_ylim() == axes[1].get_ylim()
+    (x0, x1), (y0, y1) = axes[0].get_xlim(), axes[0].get_ylim()
+    width = max(sh["r"][sh["z"] > 0.5 * sh["z"].max()].max() for sh in (big, small))
+    top = max(sh["z"].max() for sh in (big, small))
+    assert x0 == -x1 and width < x1 < 5 * max(width, top) and x1 < 0.25 * 2000.0
+    assert y0 < 0.0 and top < y1 < 5 * top
+    phi = numpy.concatenate([big["phi"], small["phi"]])
+    assert lc.get_clim() == pytest.approx((phi.min(), phi.max()))
+    cbar = [a for a in fig.axes if a.get_ylabel().startswith(r"$\phi$")]
+    assert len(cbar) == 1 and "fitted to the data" in cbar[0].get_ylabel()
+    assert axes[0].figure._suptitle.get_text() == "(a) two buds"
+    # a field fallen to practically nothing is shown from 0, not from 1e-150
+    bare = dict(big, phi=numpy.where(big["z"] > 1.0, 1e-150, 0.9))
+    assert pl.field_limits([bare]) == (0.0, pytest.approx(0.9))
+
+
+def test_the_run_cache_reads_a_run_back_and_solves_a_changed_scene(tmp_path, monkeypatch):
+    """A kinetics run written to the cache is read back equal (time series,
+    final shape) without solving; a scene that differs in one key is solved."""
+    pl = load("paperlib")
+    monkeypatch.setitem(pl.CACHE, "folder", tmp_path)
+    scene = pl.base("ps", True, {"time.duration": 240.0})
+    first = pl.kinetics(scene)
+    assert len(list(tmp_path.glob("*.json"))) == 1
+
+    def solve_again(sc):
+        raise AssertionError(f"solved again: {sc.name}")
+
+    monkeypatch.setattr(pl, "_kinetics", solve_again)
+    again = pl.kinetics(scene)
+    assert again["rows"] == json.loads(json.dumps(first["rows"]))
+    for key in ("r", "z", "phi"):
+        numpy.testing.assert_array_equal(again["final"][key], first["final"][key])
+    assert len(again["shapes"]) == len(first["shapes"]) and again["stop_reason"] == first["stop_reason"]
+    with pytest.raises(AssertionError, match="solved again"):
+        pl.kinetics(pl.base("ps", True, {"time.duration": 240.0, "linkers.zeta": 0.5}))

@@ -39,6 +39,73 @@ def relax_time(res, frac=0.05):
     return float(t[-1])
 
 
+def draw(runs, sweep, fc, pc, zetas, forces, base, f0, quick):
+    """The figure: (a) shapes at 10 pN, (b, c) pole phi and height against t,
+    (d) pole phi at the smallest zeta for every force, (e, f) pole height and
+    phi after 16 min against F."""
+    st = pl.style
+    fig, ax = pl.new_panels(2, 3, (15, 9))
+    F10 = 10.0
+    sel = [runs[(z, F10)] for z in zetas]
+    ends = sorted({r["rows"][-1]["t"] for r in sel})
+    when = f"$t$ = {ends[0]:g} s" if len(ends) == 1 else "at the end of each run"
+    pl.draw_shapes(ax[0, 0], [r["final"] for r in sel],
+                   [f"{pl.sym('linkers.zeta', z)}\n{r['rows'][-1]['pole_height']:.0f} nm" for z, r in zip(zetas, sel)],
+                   f"(a) shapes at {pl.sym('force.value', F10)}, {when};\n"
+                   f"{st.symbol('pole_height')} above each"
+                   + (" (every run stopped on a runaway)" if all(r["stop_reason"].startswith("runaway") for r in sel)
+                      else ""))
+    for z, r in zip(zetas, sel):
+        pl.timecourse(ax[0, 1], r, "phi_pole", pl.sym("linkers.zeta", z))
+        pl.timecourse(ax[0, 2], r, "pole_height", pl.sym("linkers.zeta", z))
+    pl.title(ax[0, 1], rf"(b) $\phi_\mathrm{{pole}}$ at {pl.sym('force.value', F10)}")
+    ax[0, 1].set_ylim(-0.02, 1.02)
+    pl.title(ax[0, 2], rf"(c) $z_\mathrm{{pole}}$ at {pl.sym('force.value', F10)}")
+    pl.legend(ax[0, 1], outside=True)
+    pl.legend(ax[0, 2], outside=True)
+    for F in forces:
+        pl.timecourse(ax[1, 0], runs[(zetas[0], F)], "phi_pole", f"{F:g}")
+    pl.title(ax[1, 0], rf"(d) $\phi_\mathrm{{pole}}$ at {pl.sym('linkers.zeta', zetas[0])}")
+    pl.legend(ax[1, 0], outside=True, title=st.label("force.value"), title_fontsize=st.NOTE_SIZE - 1)
+    for k, z in enumerate(zetas):
+        rows = [s for s in sweep if s["zeta"] == z]
+        col = f"C{k}"
+        ax[1, 1].plot([s["force"] for s in rows], [s["pole_height"] for s in rows], "o-", color=col,
+                      label=pl.sym("linkers.zeta", z))
+        ax[1, 2].plot([s["force"] for s in rows], [s["phi_pole"] for s in rows], "o-", color=col,
+                      label=pl.sym("linkers.zeta", z))
+        bad = [s for s in rows if not s["converged"]]
+        for a, key in ((ax[1, 1], "pole_height"), (ax[1, 2], "phi_pole")):
+            a.plot([s["force"] for s in bad], [s[key] for s in bad], "kx", ms=9, mew=1.8,
+                   label="runaway or failed\n(last step)" if k == len(zetas) - 1 and bad else None)
+        fgrid = numpy.linspace(0, max(forces), 200)
+        ax[1, 2].plot(fgrid, pl.phi_eq_force(fgrid, with_changes(base, {"linkers.zeta": z})), "--", color=col)
+    ax[1, 2].plot([], [], "--", color="0.3", label=r"uncoupled $\phi_\mathrm{eq}(f = F)$")
+    ok = [c for c in fc if c["converged"] and c["force"] < f0]
+    ax[1, 1].plot([c["force"] for c in ok], [c["pole_height"] for c in ok], "ks", mfc="none",
+                  label="no linkers,\nforce control")
+    pcs = [c for c in pc if c["converged"]]
+    ax[1, 1].plot([c["pole_force"] for c in pcs], [c["height"] for c in pcs], "k:", marker="^", mfc="none",
+                  label="no linkers,\npole-height control")
+    ax[1, 1].axvline(f0, **{**st.MARK, "color": "0.5"},
+                     label=rf"$f_0 = 2\pi\sqrt{{\kappa\lambda_0}}$" + f" = {f0:.2f} pN")
+    rp = (base.membrane.area / numpy.pi) ** 0.5
+    ax[1, 1].axhline(rp, **{**st.MARK, "ls": ":"}, label=f"flat patch radius\n{rp:.0f} nm")
+    pl.title(ax[1, 1], r"(e) $z_\mathrm{pole}$ at the end of the run")
+    ax[1, 1].set(xlabel=st.label("force.value"), ylabel=st.label("pole_height"), yscale="log")
+    pl.legend(ax[1, 1], outside=True)
+    pl.title(ax[1, 2], r"(f) $\phi_\mathrm{pole}$ at the end of the run")
+    ax[1, 2].set(xlabel=st.label("force.value"), ylabel=st.label("phi_pole"), ylim=(-0.02, 1.02))
+    pl.legend(ax[1, 2], outside=True)
+    fig.suptitle("Fig. 2: a point force at the pole, with linkers: "
+                 f"{pl.sym('membrane.kappa_kBT', base.membrane.kappa / pl.KBT)}, "
+                 f"{pl.sym('membrane.tension', base.membrane.tension)}, "
+                 f"{pl.sym('linkers.stiffness', base.linkers.stiffness)}"
+                 f"{pl.calibration_label()}{' [quick]' if quick else ''}; 16 min or until a runaway\n"
+                 f"{pl.POLE_NOTE}", fontsize=st.TITLE_SIZE + 1)
+    return fig
+
+
 def main(argv=None):
     args = pl.parse_args(__doc__, argv)
     q = args.quick
@@ -105,55 +172,7 @@ def main(argv=None):
         pc.append({"height": h, "converged": bool(eq.converged), "pole_force": eq.pole_force})
     data["no_linkers_pole_control"] = pc
 
-    # ---------------------------------------------------------------- figure
-    fig, ax = pl.new_figure(2, 3, (15, 8.5))
-    F10 = 10.0
-    sel = [runs[(z, F10)] for z in zetas]
-    lc = pl.draw_shapes(ax[0, 0], [r["final"] for r in sel], [f"zeta={z:g}" for z in zetas])
-    if lc is not None:
-        fig.colorbar(lc, ax=ax[0, 0], shrink=0.7).set_label("phi")
-    ax[0, 0].set_title("(a) 10 pN, t = 16 min")
-    for z, r in zip(zetas, sel):
-        pl.timecourse(ax[0, 1], r, "phi_pole", f"zeta={z:g}")
-        pl.timecourse(ax[0, 2], r, "pole_height", f"zeta={z:g}")
-    ax[0, 1].set(title="(b) phi at the pole, 10 pN", xlabel="t (s)", ylabel="phi_c", ylim=(-0.02, 1.02))
-    ax[0, 2].set(title="(c) pole height, 10 pN", xlabel="t (s)", ylabel="z_c (nm)")
-    ax[0, 1].legend(fontsize=8)
-    for F in forces:
-        pl.timecourse(ax[1, 0], runs[(zetas[0], F)], "phi_pole", f"{F:g} pN")
-    ax[1, 0].set(title=f"(d) phi at the pole, zeta = {zetas[0]:g}", xlabel="t (s)", ylabel="phi_c")
-    ax[1, 0].legend(fontsize=7, ncol=2)
-    for k, z in enumerate(zetas):
-        rows = [s for s in sweep if s["zeta"] == z]
-        col = f"C{k}"
-        ax[1, 1].plot([s["force"] for s in rows], [s["pole_height"] for s in rows], "o-", color=col,
-                      label=f"zeta={z:g}")
-        ax[1, 2].plot([s["force"] for s in rows], [s["phi_pole"] for s in rows], "o-", color=col,
-                      label=f"zeta={z:g}")
-        bad = [s for s in rows if not s["converged"]]
-        for a, key in ((ax[1, 1], "pole_height"), (ax[1, 2], "phi_pole")):
-            a.plot([s["force"] for s in bad], [s[key] for s in bad], "kx", ms=10, mew=2,
-                   label="run failed (last step)" if k == len(zetas) - 1 and bad else None)
-        fgrid = numpy.linspace(0, max(forces), 200)
-        ax[1, 2].plot(fgrid, pl.phi_eq_force(fgrid, with_changes(base, {"linkers.zeta": z})), "--", color=col)
-    ok = [c for c in fc if c["converged"] and c["force"] < f0]
-    ax[1, 1].plot([c["force"] for c in ok], [c["pole_height"] for c in ok], "ks", mfc="none",
-                  label="no linkers, force control")
-    pcs = [c for c in pc if c["converged"]]
-    ax[1, 1].plot([c["pole_force"] for c in pcs], [c["height"] for c in pcs], "k:", marker="^", mfc="none",
-                  label="no linkers, pole-height control")
-    ax[1, 1].axvline(f0, color="0.5", lw=0.8, ls="--")
-    ax[1, 1].text(f0, ax[1, 1].get_ylim()[1] * 0.9, " f0", color="0.4", fontsize=8)
-    rp = (base.membrane.area / numpy.pi) ** 0.5
-    ax[1, 1].axhline(rp, color="0.6", lw=0.8, ls=":")
-    ax[1, 1].text(0.2, rp * 1.1, "flat patch radius", color="0.4", fontsize=7)
-    ax[1, 1].set(title="(e) pole height after 16 min", xlabel="F (pN)", ylabel="z_c (nm)", yscale="log")
-    ax[1, 1].legend(fontsize=7)
-    ax[1, 2].set(title="(f) phi_c after 16 min; dashed: phi_eq(f = F)", xlabel="F (pN)",
-                 ylabel="phi_c", ylim=(-0.02, 1.02))
-    ax[1, 2].legend(fontsize=7)
-    fig.suptitle("Fig. 2: point force with linkers (kappa 90 kBT, lambda0 0.001 pN/nm, k_lin 0.1 pN/nm"
-                 f"{pl.calibration_label()}){' [quick]' if q else ''}")
+    fig = draw(runs, sweep, fc, pc, zetas, forces, base, f0, q)
     pl.save(fig, args.output, STEM, data)
     return data
 

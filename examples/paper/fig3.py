@@ -98,6 +98,58 @@ def scene_changes(args):
     return ch
 
 
+def draw(runs, sweep, fine, zetas, pressures, base, where, quick):
+    """The figure: (a) shapes at 5e-5, (b, c) pole phi and height against t,
+    (d) the 2 s rate check, (e, f) pole height and phi after 16 min against p."""
+    st = pl.style
+    fig, ax = pl.new_panels(2, 3, (15, 9))
+    sel = [runs[(z, P0)] for z in zetas]
+    pl.draw_shapes(ax[0, 0], [r["final"] for r in sel],
+                   [f"{pl.sym('linkers.zeta', z)}\n{st.symbol('pole_height')} = {r['rows'][-1]['pole_height']:.3g} nm"
+                    for z, r in zip(zetas, sel)],
+                   f"(a) shapes at {pl.sym('pressure.value', P0)}, $t$ = 16 min, in one window")
+    for z, r in zip(zetas, sel):
+        pl.timecourse(ax[0, 1], r, "phi_pole", pl.sym("linkers.zeta", z))
+        pl.timecourse(ax[0, 2], r, "pole_height", pl.sym("linkers.zeta", z))
+    pl.title(ax[0, 1], rf"(b) $\phi_\mathrm{{pole}}$ at {pl.sym('pressure.value', P0)}")
+    ax[0, 1].set_ylim(-0.02, 1.02)
+    pl.title(ax[0, 2], rf"(c) $z_\mathrm{{pole}}$ at {pl.sym('pressure.value', P0)}")
+    ax[0, 2].set_yscale("log")
+    pl.legend(ax[0, 1], outside=True)
+    pl.legend(ax[0, 2], outside=True)
+    for p, r in fine.items():
+        pl.timecourse(ax[1, 0], r, "phi_pole", f"{p:g}")
+    pl.title(ax[1, 0], rf"(d) $\phi_\mathrm{{pole}}$ at $\zeta$ = 1, 2 s steps")
+    pl.legend(ax[1, 0], title=st.label("pressure.value"), title_fontsize=st.NOTE_SIZE - 1)
+    for k, z in enumerate(zetas):
+        rows = [s for s in sweep if s["zeta"] == z]
+        col = f"C{k}"
+        ax[1, 1].plot([s["pressure"] for s in rows], [s["pole_height"] for s in rows], "o-", color=col,
+                      label=pl.sym("linkers.zeta", z))
+        ax[1, 2].plot([s["pressure"] for s in rows], [s["phi_pole"] for s in rows], "o-", color=col,
+                      label=pl.sym("linkers.zeta", z))
+        sc = with_changes(base, {"linkers.zeta": z})
+        pg = numpy.linspace(min(pressures), max(pressures), 60)
+        ax[1, 2].plot(pg, [uncoupled_phi(p, sc) for p in pg], "--", color=col)
+    ax[1, 2].plot([], [], "--", color="0.3", label="uncoupled: a flat\nmembrane on the springs")
+    pl.title(ax[1, 1], r"(e) $z_\mathrm{pole}$ after 16 min")
+    ax[1, 1].set(xlabel=st.label("pressure.value"), ylabel=st.label("pole_height"), yscale="log")
+    pl.title(ax[1, 2], r"(f) $\phi_\mathrm{pole}$ after 16 min")
+    ax[1, 2].set(xlabel=st.label("pressure.value"), ylabel=st.label("phi_pole"), ylim=(-0.02, 1.02))
+    for a in (ax[1, 1], ax[1, 2]):
+        a.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+    pl.legend(ax[1, 1], outside=True)
+    pl.legend(ax[1, 2], outside=True)
+    region = "the whole patch" if where == "whole patch" else f"the coat ($a$ < {base.pressure.area:g} nm$^2$)"
+    fig.suptitle(f"Fig. 3: a pressure on {region} with linkers, edge {base.membrane.edge}: "
+                 f"{pl.sym('membrane.kappa_kBT', base.membrane.kappa / pl.KBT)}, "
+                 f"{pl.sym('membrane.tension', base.membrane.tension)}, "
+                 f"{pl.sym('linkers.stiffness', base.linkers.stiffness)}"
+                 f"{pl.calibration_label()}, patch {base.membrane.area:g} nm$^2$"
+                 f"{' [quick]' if quick else ''}\n{pl.POLE_NOTE}", fontsize=pl.style.TITLE_SIZE + 1)
+    return fig
+
+
 def main(argv=None):
     args = pl.parse_args(__doc__, argv, extra=_options)
     q = args.quick
@@ -140,43 +192,11 @@ def main(argv=None):
                            "t_phi_below_0.1": next((row["t"] for row in r["rows"] if row["phi_pole"] < 0.1), None),
                            "converged": r["ok"]} for p, r in fine.items()]
 
-    fig, ax = pl.new_figure(2, 3, (15, 8.5))
-    sel = [runs[(z, P0)] for z in zetas]
-    lc = pl.draw_shapes(ax[0, 0], [r["final"] for r in sel], [f"zeta={z:g}" for z in zetas])
-    if lc is not None:
-        fig.colorbar(lc, ax=ax[0, 0], shrink=0.7).set_label("phi")
-    ax[0, 0].set_title("(a) p = 5e-5 pN/nm^2, t = 16 min")
-    for z, r in zip(zetas, sel):
-        pl.timecourse(ax[0, 1], r, "phi_pole", f"zeta={z:g}")
-        pl.timecourse(ax[0, 2], r, "pole_height", f"zeta={z:g}")
-    ax[0, 1].set(title="(b) phi at the pole, 5e-5", xlabel="t (s)", ylabel="phi_c", ylim=(-0.02, 1.02))
-    ax[0, 2].set(title="(c) pole height, 5e-5", xlabel="t (s)", ylabel="z_c (nm)", yscale="log")
-    ax[0, 1].legend(fontsize=8)
-    for p, r in fine.items():
-        pl.timecourse(ax[1, 0], r, "phi_pole", f"{p:g}")
-    ax[1, 0].set(title="(d) phi at the pole, zeta = 1, 2 s steps", xlabel="t (s)", ylabel="phi_c")
-    ax[1, 0].legend(fontsize=7, title="p (pN/nm^2)")
-    for k, z in enumerate(zetas):
-        rows = [s for s in sweep if s["zeta"] == z]
-        col = f"C{k}"
-        ax[1, 1].plot([s["pressure"] for s in rows], [s["pole_height"] for s in rows], "o-", color=col,
-                      label=f"zeta={z:g}")
-        ax[1, 2].plot([s["pressure"] for s in rows], [s["phi_pole"] for s in rows], "o-", color=col,
-                      label=f"zeta={z:g}")
-        sc = with_changes(base, {"linkers.zeta": z})
-        pg = numpy.linspace(min(pressures), max(pressures), 60)
-        ax[1, 2].plot(pg, [uncoupled_phi(p, sc) for p in pg], "--", color=col)
-    ax[1, 1].set(title="(e) pole height after 16 min", xlabel="p (pN/nm^2)", ylabel="z_c (nm)", yscale="log")
-    ax[1, 2].set(title="(f) phi_c (dashed: uncoupled, flat membrane on springs)", xlabel="p (pN/nm^2)",
-                 ylabel="phi_c", ylim=(-0.02, 1.02))
-    ax[1, 1].legend(fontsize=7)
     pr = base.pressure
     where = "whole patch" if pr.area is None or pr.area >= base.membrane.area else f"on a < {pr.area:g} nm^2"
     data["pressure_region_nm2"] = None if where == "whole patch" else pr.area
     data["edge"] = base.membrane.edge
-    fig.suptitle(f"Fig. 3: pressure ({where}, edge {base.membrane.edge}) with linkers (kappa 90 kBT, "
-                 "lambda0 0.001 pN/nm, k_lin 0.1 pN/nm"
-                 f"{pl.calibration_label()}, patch 4e7 nm^2){' [quick]' if q else ''}")
+    fig = draw(runs, sweep, fine, zetas, pressures, base, where, q)
     pl.save(fig, args.output, STEM, data)
     return data
 

@@ -22,6 +22,46 @@ ZETAS = (0.01, 0.1, 1.0)
 PRESETS = ("wt", "fast", "slow")
 
 
+def draw(runs, nums, zetas, presets, base, quick):
+    """The figure: (a-c) the shapes at the end, one panel per preset, in one
+    window and one colour scale; (d) the phase map; (e, f) z_max and pole phi
+    against t."""
+    st = pl.style
+    fig, ax = pl.new_panels(2, 3, (15, 9.5))
+    finals = [r["final"] for r in runs.values()]
+    window, clim = pl.shape_window(finals), pl.field_limits(finals)
+    for k, preset in enumerate(PRESETS):
+        a = ax[0, k]
+        if preset not in presets:
+            a.set_axis_off()
+            continue
+        pl.draw_shapes(a, [runs[(preset, z)]["final"] for z in zetas],
+                       [f"{pl.sym('linkers.zeta', z)}\n$t$ = {runs[(preset, z)]['rows'][-1]['t']:g} s" for z in zetas],
+                       f"({'abc'[k]}) {preset}: shapes at the end", window=window, clim=clim,
+                       colorbar=preset == presets[-1])
+    pl.phase_map(ax[1, 0], [(n["zeta"], n["preset"], n) for n in nums], st.label("linkers.zeta"),
+                 st.label("lipids.preset"))
+    pl.title(ax[1, 0], "(d) phase map")
+    for (preset, zeta), res in runs.items():
+        ls = {"wt": "-", "fast": "--", "slow": ":"}[preset]
+        col = f"C{zetas.index(zeta)}"
+        pl.timecourse(ax[1, 1], res, "z_max", f"{preset}, {pl.sym('linkers.zeta', zeta)}", ls=ls, color=col)
+        pl.timecourse(ax[1, 2], res, "phi_pole", f"{preset}, {pl.sym('linkers.zeta', zeta)}", ls=ls, color=col)
+    pl.title(ax[1, 1], r"(e) $z_\mathrm{max}$ (lines as in (f))")
+    pl.title(ax[1, 2], r"(f) $\phi_\mathrm{pole}$")
+    ax[1, 2].set_ylim(-0.02, 1.02)
+    pl.legend(ax[1, 2], outside=True)
+    fig.suptitle("Fig. 4: PS kinetics (presets wt, fast, slow) against the linker ratio: "
+                 f"{pl.sym('membrane.kappa_kBT', base.membrane.kappa / pl.KBT)}, "
+                 f"{pl.sym('membrane.tension', base.membrane.tension)}, "
+                 f"{pl.sym('linkers.stiffness', base.linkers.stiffness)}"
+                 f"{pl.calibration_label()}, coat {base.curvature.area:g} nm$^2$"
+                 f"{' [quick]' if quick else ''}\n"
+                 r"$\phi_\mathrm{pole}$: bound linker fraction at the pole (the seed's $\phi_c$); "
+                 "the shapes share one window and one colour scale", fontsize=st.TITLE_SIZE + 1)
+    return fig
+
+
 def main(argv=None):
     args = pl.parse_args(__doc__, argv)
     q = args.quick
@@ -40,30 +80,7 @@ def main(argv=None):
             nums.append(n)
     data["runs"] = nums
 
-    fig, ax = pl.new_figure(2, 3, (15, 8.5))
-    half = pl.crop_radius([r["final"] for r in runs.values()], frac=0.3, margin=1.6)
-    for k, preset in enumerate(PRESETS):
-        a = ax[0, k]
-        if preset not in presets:
-            a.set_axis_off()
-            continue
-        lc = pl.draw_shapes(a, [runs[(preset, z)]["final"] for z in zetas],
-                            [f"zeta={z:g}\nt={runs[(preset, z)]['rows'][-1]['t']:g}s" for z in zetas], half=half)
-        a.set_title(f"({'abc'[k]}) {preset}: shape at the end")
-    if lc is not None:
-        fig.colorbar(lc, ax=ax[0, 2], shrink=0.7).set_label("phi")
-    pl.phase_map(ax[1, 0], [(n["zeta"], n["preset"], n) for n in nums], "zeta", "PS kinetics")
-    ax[1, 0].set_title("(d) phase map")
-    for (preset, zeta), res in runs.items():
-        ls = {"wt": "-", "fast": "--", "slow": ":"}[preset]
-        col = f"C{zetas.index(zeta)}"
-        pl.timecourse(ax[1, 1], res, "z_max", f"{preset} zeta={zeta:g}", ls=ls, color=col)
-        pl.timecourse(ax[1, 2], res, "phi_pole", f"{preset} zeta={zeta:g}", ls=ls, color=col)
-    ax[1, 1].set(title="(e) z_max", xlabel="t (s)", ylabel="z_max (nm)")
-    ax[1, 2].set(title="(f) phi at the pole", xlabel="t (s)", ylabel="phi_c", ylim=(-0.02, 1.02))
-    ax[1, 1].legend(fontsize=6, ncol=2)
-    fig.suptitle("Fig. 4: PS kinetics x zeta (kappa 90 kBT, lambda0 0.001 pN/nm, k_lin 0.05 pN/nm"
-                 f"{pl.calibration_label()}, coat 50265 nm^2){' [quick]' if q else ''}")
+    fig = draw(runs, nums, zetas, presets, base, q)
     pl.save(fig, args.output, STEM, data)
     return data
 

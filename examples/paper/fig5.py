@@ -22,6 +22,54 @@ ZETAS = (0.01, 0.1, 1.0)
 KLINS = (0.05, 0.1, 0.5)
 
 
+def draw(runs, nums, zetas, klins, base, quick):
+    """The figure: (a-c) the shapes at the end, one panel per zeta, in one
+    window and one colour scale; (d) the phase map; (e) mean phi on the coat
+    against k_lin; (f) z_max against t."""
+    st = pl.style
+    fig, ax = pl.new_panels(2, 3, (15, 9.5))
+    finals = [r["final"] for r in runs.values()]
+    window, clim = pl.shape_window(finals), pl.field_limits(finals)
+    for j, zeta in enumerate(ZETAS):
+        a = ax[0, j]
+        if zeta not in zetas:
+            a.set_axis_off()
+            continue
+        pl.draw_shapes(a, [runs[(zeta, k)]["final"] for k in klins],
+                       [f"{pl.sym('linkers.stiffness', k, unit=False)}\n$t$ = {runs[(zeta, k)]['rows'][-1]['t']:g} s"
+                        for k in klins],
+                       f"({'abc'[j]}) {pl.sym('linkers.zeta', zeta)}: shapes at the end "
+                       f"({st.symbol('linkers.stiffness')} in pN/nm)",
+                       window=window, clim=clim, colorbar=zeta == zetas[-1])
+    pl.phase_map(ax[1, 0], [(n["zeta"], f"{n['k_lin']:g}", n) for n in nums], st.label("linkers.zeta"),
+                 st.label("linkers.stiffness"))
+    pl.title(ax[1, 0], "(d) phase map")
+    for j, zeta in enumerate(zetas):
+        rows = [n for n in nums if n["zeta"] == zeta]
+        ax[1, 1].plot([n["k_lin"] for n in rows], [n["phi_coat_mean"] for n in rows], "o-", color=f"C{j}",
+                      label=pl.sym("linkers.zeta", zeta))
+        for k in klins:
+            ls = {0.05: "-", 0.1: "--", 0.5: ":"}[k]
+            pl.timecourse(ax[1, 2], runs[(zeta, k)], "z_max",
+                          f"{pl.sym('linkers.zeta', zeta)}, {pl.sym('linkers.stiffness', k, unit=False)}",
+                          ls=ls, color=f"C{j}")
+    pl.title(ax[1, 1], r"(e) mean $\phi$ on the coat at the end")
+    # the axis fitted to the data (the values sit near 0, a 0-1 axis would hide them)
+    ax[1, 1].set(xlabel=st.label("linkers.stiffness"), ylabel=r"mean $\phi$ on the coat", xscale="log")
+    ax[1, 1].set_xticks(list(klins), [f"{k:g}" for k in klins])
+    ax[1, 1].minorticks_off()
+    pl.legend(ax[1, 1])
+    pl.title(ax[1, 2], r"(f) $z_\mathrm{max}$")
+    pl.legend(ax[1, 2], outside=True, title=f"{st.symbol('linkers.stiffness')} in pN/nm",
+              title_fontsize=st.NOTE_SIZE - 1)
+    fig.suptitle("Fig. 5: linker stiffness against the linker ratio, WT PS kinetics: "
+                 f"{pl.sym('membrane.kappa_kBT', base.membrane.kappa / pl.KBT)}, "
+                 f"{pl.sym('membrane.tension', base.membrane.tension)}"
+                 f"{pl.calibration_label()}{' [quick]' if quick else ''}; "
+                 "the shapes share one window and one colour scale", fontsize=st.TITLE_SIZE + 1)
+    return fig
+
+
 def main(argv=None):
     args = pl.parse_args(__doc__, argv)
     q = args.quick
@@ -40,37 +88,7 @@ def main(argv=None):
             nums.append(n)
     data["runs"] = nums
 
-    fig, ax = pl.new_figure(2, 3, (15, 8.5))
-    half = pl.crop_radius([r["final"] for r in runs.values()], frac=0.3, margin=1.6)
-    lc = None
-    for j, zeta in enumerate(ZETAS):
-        a = ax[0, j]
-        if zeta not in zetas:
-            a.set_axis_off()
-            continue
-        lc = pl.draw_shapes(a, [runs[(zeta, k)]["final"] for k in klins],
-                            [f"k_lin={k:g}\nt={runs[(zeta, k)]['rows'][-1]['t']:g}s" for k in klins], half=half)
-        a.set_title(f"({'abc'[j]}) zeta = {zeta:g}: shape at the end")
-    if lc is not None:
-        fig.colorbar(lc, ax=ax[0, 2], shrink=0.7).set_label("phi")
-    pl.phase_map(ax[1, 0], [(n["zeta"], f"k_lin {n['k_lin']:g}", n) for n in nums], "zeta", "k_lin (pN/nm)")
-    ax[1, 0].set_title("(d) phase map")
-    for j, zeta in enumerate(zetas):
-        rows = [n for n in nums if n["zeta"] == zeta]
-        ax[1, 1].plot([n["k_lin"] for n in rows], [n["phi_coat_mean"] for n in rows], "o-", color=f"C{j}",
-                      label=f"zeta={zeta:g}")
-        for k in klins:
-            ls = {0.05: "-", 0.1: "--", 0.5: ":"}[k]
-            pl.timecourse(ax[1, 2], runs[(zeta, k)], "z_max", f"zeta={zeta:g} k={k:g}", ls=ls, color=f"C{j}")
-    ax[1, 1].set(title="(e) mean phi on the coat at the end", xlabel="k_lin (pN/nm)", ylabel="phi", xscale="log",
-                 ylim=(-0.02, 1.02))
-    ax[1, 1].set_xticks(list(klins), [f"{k:g}" for k in klins])
-    ax[1, 1].minorticks_off()
-    ax[1, 1].legend(fontsize=7)
-    ax[1, 2].set(title="(f) z_max", xlabel="t (s)", ylabel="z_max (nm)")
-    ax[1, 2].legend(fontsize=6, ncol=2)
-    fig.suptitle("Fig. 5: linker stiffness x zeta, WT PS (kappa 90 kBT, lambda0 0.001 pN/nm"
-                 f"{pl.calibration_label()}){' [quick]' if q else ''}")
+    fig = draw(runs, nums, zetas, klins, base, q)
     pl.save(fig, args.output, STEM, data)
     return data
 

@@ -40,6 +40,47 @@ def coat_phi_series(res, area):
     return out
 
 
+def draw(runs, nums, base, quick):
+    """The figure: (a) the shapes at the end; (b) z_max, (c) pole phi and (d)
+    mean coat phi against t."""
+    st = pl.style
+    fig, ax = pl.new_panels(2, 2, (12, 9))
+    # the buds and the tether differ 10x in height: two windows, one colour scale
+    sub = ax[0, 0].figure
+    ax[0, 0].remove()
+    buds, pulled = [ld for ld in LOADS if "force.value" not in LOADS[ld]], [ld for ld in LOADS if "force.value" in LOADS[ld]]
+    clim = pl.field_limits([runs[ld]["final"] for ld in LOADS])
+    left, right = sub.subfigures(1, 2, width_ratios=[2, 1.3])
+    for part, loads, head in ((left, buds, "(a) shapes at the end"), (right, pulled, "(a') its own window")):
+        pl.draw_shapes(part.subplots(), [runs[ld]["final"] for ld in loads],
+                       [f"{ld}\n$t$ = {runs[ld]['rows'][-1]['t']:g} s" for ld in loads], head, clim=clim,
+                       colorbar=part is right)
+    for k, (load, res) in enumerate(runs.items()):
+        n = nums[k]
+        lab = f"{load} ({n['outcome']}" + (f" at {n['first_overhang_t']:g} s)" if n["first_overhang_t"] else ")")
+        pl.timecourse(ax[0, 1], res, "z_max", lab, color=f"C{k}")
+        pl.timecourse(ax[1, 0], res, "phi_pole", load, color=f"C{k}")
+        ser = coat_phi_series(res, base.curvature.area)
+        ax[1, 1].plot([t for t, _ in ser], [v for _, v in ser], "o-", ms=3, color=f"C{k}", label=load)
+    pl.title(ax[0, 1], r"(b) $z_\mathrm{max}$")
+    ax[0, 1].set_yscale("log")
+    pl.title(ax[1, 0], r"(c) $\phi_\mathrm{pole}$")
+    ax[1, 0].set_ylim(-0.02, 1.02)
+    pl.title(ax[1, 1], r"(d) mean $\phi$ on the coat (saved shapes)")
+    ax[1, 1].set(xlabel=st.label("t"), ylabel=r"mean $\phi$ on the coat", ylim=(-0.02, 1.02))
+    pl.legend(ax[0, 1], loc="lower right")
+    for a in (ax[1, 0], ax[1, 1]):
+        pl.legend(a)
+    p3 = LOADS["PS + p"]
+    fig.suptitle(f"Fig. 6: WT PS kinetics plus a pressure ({pl.sym('pressure.value', p3['pressure.value'])} on the "
+                 f"coat) or a point force ({pl.sym('force.value', LOADS['PS + F']['force.value'])}):\n"
+                 f"{pl.sym('linkers.zeta', base.linkers.zeta)}, {pl.sym('linkers.stiffness', base.linkers.stiffness)}"
+                 f"{pl.calibration_label()}{' [quick]' if quick else ''}; "
+                 r"$\phi_\mathrm{pole}$: bound linker fraction at the pole (the seed's $\phi_c$)",
+                 fontsize=st.TITLE_SIZE + 1)
+    return fig
+
+
 def main(argv=None):
     args = pl.parse_args(__doc__, argv)
     q = args.quick
@@ -57,26 +98,7 @@ def main(argv=None):
     data["loads"] = LOADS
     data["settings"] = SETTINGS
 
-    fig, ax = pl.new_figure(2, 2, (12, 8.5))
-    lc = pl.draw_shapes(ax[0, 0], [runs[ld]["final"] for ld in LOADS],
-                        [f"{ld}\nt={runs[ld]['rows'][-1]['t']:g}s" for ld in LOADS])
-    if lc is not None:
-        fig.colorbar(lc, ax=ax[0, 0], shrink=0.7).set_label("phi")
-    ax[0, 0].set_title("(a) shape at the end")
-    for k, (load, res) in enumerate(runs.items()):
-        n = nums[k]
-        lab = f"{load} ({n['outcome']}" + (f" at {n['first_overhang_t']:g} s)" if n["first_overhang_t"] else ")")
-        pl.timecourse(ax[0, 1], res, "z_max", lab, color=f"C{k}")
-        pl.timecourse(ax[1, 0], res, "phi_pole", load, color=f"C{k}")
-        ser = coat_phi_series(res, base.curvature.area)
-        ax[1, 1].plot([t for t, _ in ser], [v for _, v in ser], "o-", ms=3, color=f"C{k}", label=load)
-    ax[0, 1].set(title="(b) z_max", xlabel="t (s)", ylabel="z_max (nm)", yscale="log")
-    ax[1, 0].set(title="(c) phi at the pole", xlabel="t (s)", ylabel="phi_c", ylim=(-0.02, 1.02))
-    ax[1, 1].set(title="(d) mean phi on the coat (saved shapes)", xlabel="t (s)", ylabel="phi", ylim=(-0.02, 1.02))
-    for a in (ax[0, 1], ax[1, 0], ax[1, 1]):
-        a.legend(fontsize=7)
-    fig.suptitle("Fig. 6: WT PS kinetics plus pressure (5e-5 pN/nm^2) or point force (10 pN), zeta 1, "
-                 f"k_lin 0.1 pN/nm{pl.calibration_label()}{' [quick]' if q else ''}")
+    fig = draw(runs, nums, base, q)
     pl.save(fig, args.output, STEM, data)
     return data
 

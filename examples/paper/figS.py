@@ -63,6 +63,47 @@ QUICK_GROUPS = {
 }
 
 
+def draw(groups, quick):
+    """Per group, the shapes at the end (one window and one colour scale for
+    the whole figure) above z_max against t."""
+    st = pl.style
+    cols = 3
+    rows = 2 * ((len(groups) + cols - 1) // cols)
+    fig, ax = pl.new_panels(rows, cols, (6 * cols, 4.0 * rows))
+    finals = [o[2]["final"] for out in groups.values() for o in out]
+    window, clim = pl.shape_window(finals), pl.field_limits(finals)
+    for j, (g, out) in enumerate(groups.items()):
+        a_shape, a_time = ax[2 * (j // cols), j % cols], ax[2 * (j // cols) + 1, j % cols]
+        pl.draw_shapes(a_shape, [o[2]["final"] for o in out],
+                       [f"{_symbols(o[0])}\n$t$ = {o[2]['rows'][-1]['t']:g} s" for o in out],
+                       f"{_symbols(g)}: shapes at the end", window=window, clim=clim, colorbar=j % cols == cols - 1)
+        for k, (lab, _, res, n) in enumerate(out):
+            pl.timecourse(a_time, res, "z_max", f"{_symbols(lab)} ({n['outcome']})", color=f"C{k}")
+        pl.title(a_time, rf"{_symbols(g)}: $z_\mathrm{{max}}$")
+        pl.legend(a_time)
+    for j in range(len(groups), cols * rows // 2):
+        ax[2 * (j // cols), j % cols].set_axis_off()
+        ax[2 * (j // cols) + 1, j % cols].set_axis_off()
+    fig.suptitle(f"Figs. S2-S4, WT PS kinetics: S2 at {pl.sym('linkers.zeta', S2_BASE['linkers.zeta'])}, "
+                 f"{pl.sym('lipids.beta', S2_BETA)}; S3-S4 at {pl.sym('linkers.zeta', S34_BASE['linkers.zeta'])}, "
+                 f"{pl.sym('linkers.stiffness', S34_BASE['linkers.stiffness'])}"
+                 f"{pl.calibration_label()}{' [quick]' if quick else ''}; "
+                 "all shapes in one window and one colour scale", fontsize=st.TITLE_SIZE + 1)
+    return fig
+
+
+#: The run labels' words and their symbols (style.SCENE_KEYS).
+_WORDS = (("alpha", r"$\alpha$"), ("beta", r"$\beta$"), ("kappa", r"$\kappa$"), ("lambda0", r"$\lambda_0$"),
+          ("kBT", r"$k_BT$"), ("k_lin", r"$k_\mathrm{lin}$"))
+
+
+def _symbols(label):
+    """A run's label with symbols for its parameters ("alpha 10, beta 1" -> "$\\alpha$ 10, $\\beta$ 1")."""
+    for word, sym in _WORDS:
+        label = label.replace(word, sym)
+    return label
+
+
 def main(argv=None):
     args = pl.parse_args(__doc__, argv)
     q = args.quick
@@ -88,26 +129,7 @@ def main(argv=None):
         groups[g] = out
     data["groups"] = {g: [{"label": lab, "changes": ch, **n} for lab, ch, _, n in out] for g, out in groups.items()}
 
-    cols = 3
-    rows = 2 * ((len(groups) + cols - 1) // cols)
-    fig, ax = pl.new_figure(rows, cols, (6 * cols, 4.2 * rows))
-    lc = None
-    for j, (g, out) in enumerate(groups.items()):
-        a_shape, a_time = ax[2 * (j // cols), j % cols], ax[2 * (j // cols) + 1, j % cols]
-        lc = pl.draw_shapes(a_shape, [o[2]["final"] for o in out],
-                            [f"{o[0]}\nt={o[2]['rows'][-1]['t']:g}s" for o in out])
-        a_shape.set_title(f"{g}: shape at the end")
-        for k, (lab, _, res, n) in enumerate(out):
-            pl.timecourse(a_time, res, "z_max", f"{lab} ({n['outcome']})", color=f"C{k}")
-        a_time.set(title=f"{g}: z_max", xlabel="t (s)", ylabel="z_max (nm)")
-        a_time.legend(fontsize=7)
-    for j in range(len(groups), cols * rows // 2):
-        ax[2 * (j // cols), j % cols].set_axis_off()
-        ax[2 * (j // cols) + 1, j % cols].set_axis_off()
-    if lc is not None:
-        fig.colorbar(lc, ax=ax[0, cols - 1], shrink=0.7).set_label("phi")
-    fig.suptitle("Figs. S2-S4, WT PS: S2 at zeta 1, beta 1 nm; S3-S4 at zeta 0.1, k_lin 0.1 pN/nm"
-                 f"{pl.calibration_label()}{' [quick]' if q else ''}")
+    fig = draw(groups, q)
     pl.save(fig, args.output, STEM, data)
     return data
 

@@ -39,14 +39,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 import energymin  # noqa: E402
 from energymin.physics import closed_forms  # noqa: E402
 from energymin.solvers import equilibrium  # noqa: E402
 from energymin.scene import load_scene, scene_to_dict, with_changes  # noqa: E402
 from energymin.output.provenance import scene_hash  # noqa: E402
+from energymin.output import plot, style  # noqa: E402
 from energymin.app.simulate import simulate  # noqa: E402
 from energymin.physics.units import KBT  # noqa: E402
 
@@ -75,7 +75,7 @@ def calibration():
 
 def calibration_label():
     rho, delta = calibration()
-    return f", rho {rho:g}/nm^2, delta {delta:g} nm"
+    return f", {sym('linkers.density', rho)}, {sym('linkers.bond_length', delta)}"
 
 
 def parse_args(doc, argv=None, extra=None):
@@ -306,71 +306,186 @@ def phi_eq_force(force, scene):
 
 
 # ------------------------------------------------------------------ drawing
+# The figures take their symbols, units, colour map and marks from
+# energymin.output.style and draw their shapes with energymin.output.plot's
+# shape panels (equal aspect, a window sized to the feature, a fitted colour
+# scale that says so), the same code as `energymin plot`'s shapes.png.
+
+#: The seed's names of the pole quantities, said once in every figure that uses them.
+POLE_NOTE = (r"$z_\mathrm{pole}$, $\phi_\mathrm{pole}$: height and bound linker fraction at the pole "
+             r"(the seed's $z_c$, $\phi_c$)")
+
+
 def new_figure(rows, cols, size):
-    fig = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(rows, cols, squeeze=False)
+    """A figure of rows x cols plain panels (Agg, constrained layout): (fig, (rows, cols) axes)."""
+    fig = style.new_figure(*size)
+    return fig, fig.subplots(rows, cols, squeeze=False)
+
+
+def new_panels(rows, cols, size):
+    """A figure of rows x cols panels, each in its own subfigure, so that a
+    shape panel (:func:`draw_shapes`) can hold one axes per shape under one
+    title.  Returns (fig, (rows, cols) array of axes); ``ax.figure`` is the
+    panel's subfigure."""
+    fig = style.new_figure(*size)
+    subs = fig.subfigures(rows, cols, squeeze=False)
+    axes = numpy.empty((rows, cols), dtype=object)
+    for i in range(rows):
+        for j in range(cols):
+            axes[i, j] = subs[i, j].subplots()
     return fig, axes
 
 
-def crop_radius(shapes, frac=0.05, margin=1.4):
-    """Radius beyond which none of the shapes is lifted above frac of its height."""
-    reach = 0.0
-    for sh in shapes:
-        r, z = numpy.asarray(sh["r"]), numpy.asarray(sh["z"])
-        top = numpy.max(numpy.abs(z))
-        if top > 0:
-            up = numpy.abs(z) > frac * top
-            reach = max(reach, float(r[up].max()))
-    return margin * reach if reach > 0 else 500.0
+def title(ax, text):
+    """A panel's title at the style's size."""
+    return ax.set_title(text, fontsize=style.TITLE_SIZE)
 
 
-def draw_shapes(ax, shapes, labels, half=None, color_by="phi", clim=(0.0, 1.0), cmap="viridis"):
-    """Mirrored profiles side by side, coloured by ``color_by``; returns the last LineCollection."""
-    half = half or crop_radius(shapes)
-    lc = None
-    zlo, zhi = 0.0, 1.0
-    for k, (sh, lab) in enumerate(zip(shapes, labels)):
-        r, z = numpy.asarray(sh["r"], float), numpy.asarray(sh["z"], float)
-        # keep the part of the profile inside the crop radius (up to the first exit)
-        out = numpy.flatnonzero(r > half)
-        n = out[0] if out.size else r.size
-        r, z = r[:n], z[:n]
-        c = numpy.asarray(sh.get(color_by, numpy.full(r.size, numpy.nan)), float)[:n]
-        off = 2.3 * half * k
-        xs = numpy.concatenate([-r[::-1], r[1:]]) + off
-        zs = numpy.concatenate([z[::-1], z[1:]])
-        cs = numpy.concatenate([c[::-1], c[1:]])
-        zlo, zhi = min(zlo, zs.min()), max(zhi, zs.max())
-        pts = numpy.stack([xs, zs], axis=1)
-        segs = numpy.stack([pts[:-1], pts[1:]], axis=1)
-        if numpy.isfinite(cs).all():
-            lc = LineCollection(segs, cmap=cmap, linewidths=2.0)
-            lc.set_array(0.5 * (cs[:-1] + cs[1:]))
-            lc.set_clim(*clim)
-            ax.add_collection(lc)
-        else:
-            ax.plot(xs, zs, "-", color="k", lw=1.5)
-        ax.text(off, zhi if k == 0 else zs.max(), lab, ha="center", va="bottom", fontsize=8)
-    pad = 0.12 * (zhi - zlo or 1.0)
-    ax.axhline(0.0, color="0.7", lw=0.6)
-    ax.set_xlim(-1.1 * half, 2.3 * half * (len(shapes) - 1) + 1.1 * half)
-    ax.set_ylim(zlo - pad, zhi + 2.5 * pad)
-    width = 2.3 * half * len(shapes)
-    ax.set_aspect("equal" if (zhi - zlo) > 0.08 * width else "auto", adjustable="box")
-    ax.set_xlabel("r (nm), profiles offset" + ("" if (zhi - zlo) > 0.08 * width else "; z exaggerated"))
-    ax.set_ylabel("z (nm)")
-    return lc
+def shape_window(shapes):
+    """(half-width, z low, z high) in nm: one equal-aspect window, sized to
+    the features of all ``shapes`` (plot.sequence_window), for panels that
+    are to be compared."""
+    return plot.sequence_window([_profile(sh, "z") for sh in shapes])
+
+
+def _profile(sh, color_by):
+    """The columns plot.py's shape panels read: (n,) float arrays s, r, z (nm)
+    and the colour field (NaN where the shape has none)."""
+    r = numpy.asarray(sh["r"], float)
+    return {"s": numpy.asarray(sh["s"], float), "r": r, "z": numpy.asarray(sh["z"], float),
+            color_by: numpy.asarray(sh.get(color_by, numpy.full(r.size, numpy.nan)), float)}
+
+
+def field_limits(shapes, key="phi"):
+    """The fitted colour range of ``key`` over all ``shapes`` (None where none has it)."""
+    vals = [numpy.asarray(sh.get(key, []), float).ravel() for sh in shapes]
+    vals = numpy.concatenate(vals) if vals else numpy.array([])
+    if not numpy.isfinite(vals).any():
+        return None
+    lo, hi = plot.color_limits(vals)
+    # a field that falls to practically nothing (phi ~ 1e-150 on a detached
+    # pole) is shown from 0, not from a number no colour can tell apart
+    return (0.0 if 0.0 <= lo < 1e-3 * (hi - lo) else lo), hi
+
+
+def _shape_grid(sub, n, aspect, label_room=0.55):
+    """(rows, cols) of n equal-aspect shape panels in subfigure ``sub`` that
+    draws them largest: a row, a column or two rows.  ``aspect``: the window's
+    height / width; ``label_room``: inches each panel loses to its labels."""
+    dpi = sub.figure.dpi
+    width, height = sub.bbox.width / dpi - 1.2, sub.bbox.height / dpi - 0.5  # colour bar, panel title
+    best, size = (1, n), -1.0
+    for rows in sorted({1, n, 2} - {0}):
+        if rows > n:
+            continue
+        cols = -(-n // rows)
+        w, h = width / cols - label_room, height / rows - label_room
+        s = min(w, h / aspect) if w > 0 and h > 0 else 0.0
+        if s > size * 1.05:
+            best, size = (rows, cols), s
+    return best
+
+
+def draw_shapes(ax, shapes, labels, heading, *, window=None, clim=None, color_by="phi", colorbar=True):
+    """The shapes of one panel, one small axes each (equal aspect, one window).
+
+    The panel's axes ``ax`` (from :func:`new_panels`) is replaced by one axes
+    per shape in its subfigure, drawn by ``plot.plot_shape_sequence``: the
+    mirrored profile coloured by ``color_by``, the cortex and the symmetry
+    axis, each axes with its own r axis.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        The panel, alone in its subfigure.
+    shapes : list of dict
+        Profiles, (n,) float arrays ``s``, ``r``, ``z`` (nm) and ``color_by``.
+    labels : list of str
+        One title per shape.
+    heading : str
+        The panel's title.
+    window : (3,) float, optional
+        (half-width, z low, z high) nm shared with other panels
+        (:func:`shape_window`); by default fitted to these shapes.
+    clim : (2,) float, optional
+        Colour limits shared with other panels (:func:`field_limits`); by
+        default fitted to these shapes.
+    colorbar : bool
+        A colour bar beside the panel, saying the range is fitted.
+
+    Returns
+    -------
+    (list of Axes, LineCollection or None)
+    """
+    sub = ax.figure
+    ax.remove()
+    prof = [_profile(sh, color_by) for sh in shapes]
+    window = plot.sequence_window(prof) if window is None else window
+    half, zlo, zhi = window
+    rows, cols = _shape_grid(sub, len(prof), (zhi - zlo) / (2.0 * half))
+    grid = sub.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
+    axes = list(grid.ravel()[:len(prof)])
+    for a in grid.ravel()[len(prof):]:
+        a.set_axis_off()
+    clim = field_limits(prof, color_by) if clim is None else clim
+    one_line = cols == 1 or 2.0 * half > (zhi - zlo)
+    labels = [lab.replace("\n", ", ") for lab in labels] if one_line else list(labels)
+    arts = plot.plot_shape_sequence(prof, axes=axes, color_by=color_by, titles=labels,
+                                    window=window, clim=clim, max_shapes=max(8, len(prof)))
+    for k, a in enumerate(axes):
+        a.tick_params(labelsize=style.NOTE_SIZE)
+        a.title.set_fontsize(style.NOTE_SIZE)
+        narrow = 2 * half < 0.4 * (zhi - zlo)  # a tall, narrow window: three upright labels
+        a.xaxis.set_major_locator(MaxNLocator(nbins=2) if narrow else MaxNLocator(nbins=4))
+        if narrow:
+            a.tick_params(axis="x", labelrotation=90)
+        row, col = divmod(k, cols)
+        bottom = row == rows - 1 or k + cols >= len(prof)  # no panel below it
+        a.set_ylabel(style.label("z") if col == 0 else "")
+        a.tick_params(labelleft=col == 0, labelbottom=bottom)
+        if not bottom:
+            a.set_xlabel("")
+    lc = next((x for x in arts if isinstance(x, LineCollection)), None)
+    if lc is not None and colorbar:
+        lo, hi = lc.get_clim()
+        cb = sub.colorbar(lc, ax=axes, aspect=20, shrink=0.8, fraction=0.05)
+        cb.set_label(f"{style.label(color_by)}\n{style.range_note(lo, hi)}", fontsize=style.NOTE_SIZE)
+    sub.suptitle(heading, fontsize=style.TITLE_SIZE)
+    return axes, lc
 
 
 def timecourse(ax, res, key, label, **kw):
+    """``key`` of a run's time series against t; axis labels from the style."""
     t = [r["t"] for r in res["rows"]]
     y = [numpy.nan if r[key] is None else r[key] for r in res["rows"]]
+    ax.set_xlabel(style.label("t"))
+    ax.set_ylabel(style.label(key))
     return ax.plot(t, y, label=label, **kw)
+
+
+def sym(key, value, unit=True):
+    """``"$\\zeta$ = 0.01"``: a scene key's symbol (style.SCENE_KEYS) and a value with its unit."""
+    s, u = style.SCENE_KEYS.get(key, (key, None))
+    return f"{s} = {value:g}" + (f" {u}" if unit and u else "")
+
+
+def legend(ax, **kw):
+    """A legend at the style's note size, outside the data when ``outside``."""
+    outside = kw.pop("outside", False)
+    if outside:
+        kw.setdefault("loc", "upper left")
+        kw.setdefault("bbox_to_anchor", (1.01, 1.0))
+        kw.setdefault("borderaxespad", 0.0)
+    return ax.legend(fontsize=style.NOTE_SIZE - 1, **kw)
+
+
+#: The last figure each script drew in this process, by stem (the tests' visual checks read it).
+DRAWN = {}
 
 
 def save(fig, outdir, stem, data):
     """Write ``stem.png`` and ``stem.json`` into outdir; return their paths."""
+    DRAWN[stem] = fig
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     png = outdir / f"{stem}.png"
@@ -479,27 +594,30 @@ OUTCOME_STYLE = {"overhang": ("tab:red", "o"), "no overhang": ("tab:blue", "o"),
 
 def phase_map(ax, entries, xlabel, ylabel, xlog=True):
     """entries: list of (x, y_label, numbers); categorical y, outcome colours,
-    annotated with the first-overhang time and the final neck radius."""
+    annotated with the first-overhang time and the final neck radius (or the
+    final height without an overhang); the legend outside the points."""
     ylabels = list(dict.fromkeys(e[1] for e in entries))
     seen = set()
     for x, ylab, n in entries:
         o = outcome(n)
         col, mk = OUTCOME_STYLE[o]
         y = ylabels.index(ylab)
-        ax.scatter([x], [y], s=140, c=col, marker=mk, label=None if o in seen else o, zorder=3)
+        ax.scatter([x], [y], s=110, c=col, marker=mk, label=None if o in seen else o, zorder=3)
         seen.add(o)
         t = n["first_overhang_t"]
-        txt = f"t_oh={t:g}s" if t is not None else f"z={n['z_max']:.0f}nm"
+        txt = f"overhang {t:g} s" if t is not None else f"{style.symbol('z_max')} {n['z_max']:.0f} nm"
         if n.get("neck_final") is not None:
-            txt += f"\nneck {n['neck_final']:.0f}nm"
-        ax.annotate(txt, (x, y), textcoords="offset points", xytext=(0, 10), ha="center", fontsize=7)
+            txt += f"\nneck {n['neck_final']:.0f} nm"
+        ax.annotate(txt, (x, y), textcoords="offset points", xytext=(0, 9), ha="center",
+                    fontsize=style.NOTE_SIZE - 1)
     if xlog:
         ax.set_xscale("log")
     ax.set_yticks(range(len(ylabels)), ylabels)
-    ax.set_ylim(-0.6, len(ylabels) - 0.3)
+    ax.set_ylim(-0.5, len(ylabels) - 0.2)
     xs = [e[0] for e in entries]
     if xlog:
-        ax.set_xlim(min(xs) / 2.5, max(xs) * 2.5)
+        ax.set_xlim(min(xs) / 3.0, max(xs) * 3.0)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=style.NOTE_SIZE - 1, loc="upper center", bbox_to_anchor=(0.5, -0.18),
+              ncol=len(seen), borderaxespad=0.0, handletextpad=0.3, columnspacing=1.0)
