@@ -4,8 +4,10 @@ Every figure script builds its scenes from the three base scenes in
 ``scenes/`` (one calibration for the whole set: docs/paper.md) with
 ``energymin.scene.with_changes``, runs them through energymin's Python API
 (``equilibrium.solve``, ``simulate.simulate``), draws its panels with
-matplotlib (Agg) and writes ``figN.png`` and ``figN.json`` (the measured
-numbers its claims need) into the output folder.
+matplotlib (Agg) in the house style (the shape panels of
+``energymin.output.plot``, the symbols and units of
+``energymin.output.style``: :func:`draw_shapes`) and writes ``figN.png`` and
+``figN.json`` (the measured numbers its claims need) into the output folder.
 
 ``--quick`` lowers the resolution (40 nodes, 120 s steps, fewer parameter
 values) so that the test suite can run every script in seconds; the numbers
