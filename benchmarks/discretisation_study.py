@@ -41,6 +41,7 @@ import autograd.numpy as anp
 import numpy
 from scipy.optimize import minimize as scipy_minimize
 
+from energymin.output import style
 from energymin.physics import closed_forms
 from energymin.solvers import grid
 from energymin.solvers import guess
@@ -937,13 +938,18 @@ def _short(msg):
 
 
 def _fig(nrows=1, ncols=1, size=(6.4, 4.4)):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(fig)
+    """A figure in the house style (energymin.output.style: Agg, constrained layout)."""
+    fig = style.new_figure(*size)
     axes = fig.subplots(nrows, ncols, squeeze=False)
     return fig, axes
+
+
+def _legend(a, **kw):
+    return a.legend(fontsize=style.NOTE_SIZE, **kw)
+
+
+def _title(a, text):
+    return a.set_title(text, fontsize=style.TITLE_SIZE)
 
 
 def _nodes_axis(a, ns):
@@ -965,19 +971,19 @@ def figure_geometry(sphere_rows, cat_rows, path):
             continue
         ns = [r["n"] for r in sub]
         ax[0, 0].loglog(ns, [r["energy_error"] for r in sub], mk + "-", label=f"sphere energy, {sp}")
-        ax[0, 0].loglog(ns, [r["pole_H_error"] for r in sub], mk + ":", label=f"sphere pole H, {sp}")
+        ax[0, 0].loglog(ns, [r["pole_H_error"] for r in sub], mk + ":", label=f"sphere pole $H$, {sp}")
     ns = [r["n"] for r in cat_rows]
-    ax[0, 1].loglog(ns, [r["max_Hc"] for r in cat_rows], "o-", label="catenoid max |H| c")
-    ax[0, 1].loglog(ns, [r["energy"] for r in cat_rows], "s-", label="catenoid energy / 4 pi kappa")
+    ax[0, 1].loglog(ns, [r["max_Hc"] for r in cat_rows], "o-", label=r"catenoid max $|H|\,c$")
+    ax[0, 1].loglog(ns, [r["energy"] for r in cat_rows], "s-", label=r"catenoid energy / $4\pi\kappa$")
     for a in ax[0]:
         n = numpy.array([ns[0], ns[-1]], float)
         a.loglog(n, 0.5 * (n / n[0]) ** -2, "k--", lw=0.8, label="slope -2")
         _nodes_axis(a, ns)
-        a.set_xlabel("segments n")
-        a.legend(fontsize=7)
+        a.set_xlabel("segments $n$")
+        _legend(a)
     ax[0, 0].set_ylabel("relative error")
-    ax[0, 0].set_title("closed sphere")
-    ax[0, 1].set_title("catenoid (H = 0)")
+    _title(ax[0, 0], "closed sphere")
+    _title(ax[0, 1], "catenoid ($H$ = 0)")
     fig.savefig(path, dpi=110)
 
 
@@ -991,13 +997,13 @@ def figure_point_force(rows, info, path):
     for a in ax[0]:
         _nodes_axis(a, ns)
     ax[0, 0].set_xlabel("nodes")
-    ax[0, 0].set_ylabel(f"|z_pole / z_ref - 1| (ref: adaptive, {info['ref_nodes']} nodes)")
-    ax[0, 0].set_title("pole height under a 0.1 pN point force")
+    ax[0, 0].set_ylabel(r"$|z_\mathrm{pole} / z_\mathrm{ref} - 1|$" + f" (ref: adaptive, {info['ref_nodes']} nodes)")
+    _title(ax[0, 0], r"$z_\mathrm{pole}$ under a point force $F$ = 0.1 pN")
     ax[0, 1].set_xlabel("nodes")
-    ax[0, 1].set_ylabel("H at the pole (1/nm)")
-    ax[0, 1].set_title("H at the pole: grows like ln(nodes), no limit")
+    ax[0, 1].set_ylabel(f"{style.label('H')} at the pole")
+    _title(ax[0, 1], r"$H$ at the pole: grows like ln(nodes), no limit")
     for a in ax[0]:
-        a.legend()
+        _legend(a)
     fig.savefig(path, dpi=110)
 
 
@@ -1014,10 +1020,10 @@ def figure_distribution(t_rows, b_rows, path):
             sub = [r for r in rows if r["distribution"] == dist]
             a.loglog([r["nodes"] for r in sub], [max(r[key], 1e-12) for r in sub], mk + "-", label=dist)
         _nodes_axis(a, [r["nodes"] for r in rows if r["distribution"] == "adaptive"])
-        a.set_title(title)
+        _title(a, title)
         a.set_xlabel("nodes")
         a.set_ylabel("relative error vs finest adaptive run")
-        a.legend()
+        _legend(a)
     fig.savefig(path, dpi=110)
 
 
@@ -1033,12 +1039,13 @@ def figure_bud_nodes(nodes, path):
         edge = float(numpy.interp(eq.scene.curvature.area, numpy.asarray(p.a_node), numpy.arange(r.size)))
         i = int(round(edge))
         a.plot([r[i]], [z[i]], "r*", ms=10, label="coat edge")
-        a.set_aspect("equal")
+        a.axhline(0.0, **style.CORTEX)
+        a.set_aspect("equal", adjustable="box")
         a.set_xlim(0, 250)
-        a.set_title(f"bud, {nodes} nodes, {dist}: {int(sel.sum())} nodes within r < 250 nm")
-        a.set_xlabel("r (nm)")
-        a.set_ylabel("z (nm)")
-        a.legend()
+        _title(a, f"bud, {nodes} nodes, {dist}:\n{int(sel.sum())} nodes within $r$ < 250 nm")
+        a.set_xlabel(style.label("r"))
+        a.set_ylabel(style.label("z"))
+        _legend(a)
     fig.savefig(path, dpi=110)
 
 
@@ -1051,10 +1058,10 @@ def figure_coat(rows, path):
             if sub:
                 a.loglog([r["nodes"] for r in sub], [max(r["total_error"], 1e-12) for r in sub], mk + "-", label=v)
         _nodes_axis(a, sorted({r["nodes"] for r in rows}))
-        a.set_title(f"bud total energy, edge width {w:g} nm^2")
+        _title(a, f"bud total energy, edge width {w:g} nm$^2$")
         a.set_xlabel("nodes (adaptive)")
         a.set_ylabel("relative error")
-        a.legend()
+        _legend(a)
     fig.savefig(path, dpi=110)
 
 
@@ -1067,18 +1074,18 @@ def figure_spectra(spectra, unknowns, path):
         ax[0, 0].semilogy(numpy.sort(pre) / pre.max(), "--", label=f"{name}, diagonal")
         if gn is not None:
             ax[0, 0].semilogy(numpy.sort(gn) / gn.max(), ":", label=f"{name}, Gauss-Newton")
-    ax[0, 0].set_title("Hessian in segment angles at the solution")
+    _title(ax[0, 0], "Hessian in segment angles at the solution")
     ax[0, 0].set_xlabel("eigenvalue index")
     ax[0, 0].set_ylabel("eigenvalue / largest")
-    ax[0, 0].legend(fontsize=7)
+    _legend(ax[0, 0])
     if unknowns is not None:
         ev_q, ev_a, _ = unknowns["spectra"]
         ax[0, 1].semilogy(numpy.sort(numpy.abs(ev_q)) / numpy.abs(ev_q).max(), ".", ms=3,
                           label=f"node coordinates ({int(numpy.sum(ev_q < 0))} negative)")
         ax[0, 1].semilogy(numpy.sort(ev_a) / ev_a.max(), ".", ms=3, label="segment angles (raw)")
-        ax[0, 1].set_title(f"point force, {unknowns['n'] + 1} nodes: |eigenvalues|")
+        _title(ax[0, 1], f"point force, {unknowns['n'] + 1} nodes: |eigenvalues|")
         ax[0, 1].set_xlabel("index")
-        ax[0, 1].legend(fontsize=7)
+        _legend(ax[0, 1])
     fig.savefig(path, dpi=110)
 
 
