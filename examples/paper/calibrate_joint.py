@@ -47,7 +47,8 @@ values, ``CODE_POINT``), ``fine``, ``coarse``, ``cached`` (every point in
 subset the rule is applied to the fine-grid points that were run, the others
 unknown (neither holding nor failing; the JSON says ``"subset": true``).
 ``--cache DIR`` keeps each finished point there (one JSON per point, keyed
-by the SHA-256 of its runs' scenes and of the energymin source) and reuses
+by the SHA-256 of its runs' scenes and of the energymin source a run depends
+on, ``paperlib.engine_hash``) and reuses
 it, so a scan stopped part way loses no finished point.
 """
 
@@ -67,7 +68,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy  # noqa: E402
 
 import paperlib as pl  # noqa: E402
-import energymin  # noqa: E402
 from energymin.scene import scene_to_dict, with_changes  # noqa: E402
 from energymin.output.provenance import scene_hash  # noqa: E402
 
@@ -240,20 +240,11 @@ def point_scenes(point, quick, resolution=None):
             for name, (scene, changes) in RUNS.items()}
 
 
-def _engine_hash():
-    """SHA-256 of the energymin package source (every .py file, sorted by path)."""
-    h = hashlib.sha256()
-    root = Path(energymin.__file__).resolve().parent
-    for f in sorted(root.rglob("*.py")):
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()
-
-
 def point_key(scenes):
-    """Cache key of one point: its runs' scenes and the engine source."""
+    """Cache key of one point: its runs' scenes and the engine source a run
+    depends on (:func:`paperlib.engine_hash`: the drawing modules left out)."""
     text = json.dumps({name: scene_hash(scene_to_dict(sc)) for name, sc in sorted(scenes.items())}
-                      | {"engine": _engine_hash()}, sort_keys=True)
+                      | {"engine": pl.engine_hash()}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
