@@ -40,8 +40,7 @@ def run(name, tmp_path):
     assert png.stat().st_size > 20000
     data = json.loads(js.read_text())
     assert data["quick"] is True
-    if name != "calibrate_joint":
-        check_figure(ma.pl.DRAWN[name])
+    check_figure(ma.pl.DRAWN[name], shapes=name != "calibrate_joint")
     return data
 
 
@@ -76,10 +75,11 @@ def _texts(fig):
             if t.get_visible() and (not hasattr(t, "get_text") or t.get_text().strip())]
 
 
-def check_figure(fig):
+def check_figure(fig, shapes=True):
     """What one sees of a paper figure, asserted after drawing it.
 
-    Every shape panel (x label "$r$ (nm)") is drawn at equal aspect (its box
+    With ``shapes`` (every figure but the calibration map) there is a shape
+    panel, and every shape panel (x label "$r$ (nm)") is drawn at equal aspect (its box
     in pixels has its data window's shape); no label uses a code name the
     reader cannot decode (:data:`RAW_NAMES`, outside mathtext); nothing
     written on the figure leaves it (a cut title) or overlaps anything else
@@ -88,7 +88,7 @@ def check_figure(fig):
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     shape_axes = [ax for ax in fig.axes if ax.get_xlabel() == "$r$ (nm)"]
-    assert shape_axes, "no shape panel"
+    assert shape_axes or not shapes, "no shape panel"
     for ax in shape_axes:
         assert ax.get_aspect() == 1.0
         box = ax.get_window_extent(renderer)
@@ -159,6 +159,28 @@ def test_calibrate_joint_constraints(tmp_path):
         assert no["verdicts"][key], key
     # the chosen point is the one every base scene carries
     assert load("paperlib").calibration() == cj.CHOSEN
+
+
+def test_calibrate_joint_replot_of_the_committed_scan(tmp_path):
+    """--replot redraws the committed 62-point map from its JSON without solving:
+    one panel per statement plus the three summaries, symbols not code names,
+    nothing cut or overlapping, and the numbers written in the 'all hold' panel
+    are the JSON's counts of statements that hold."""
+    cj = load("calibrate_joint")
+    committed = PAPER.parents[1] / "docs" / "figures" / "paper" / "calibrate_joint.json"
+    data = cj.main(["--replot", str(committed), "-o", str(tmp_path)])
+    assert (tmp_path / "calibrate_joint.png").stat().st_size > 20000
+    assert not (tmp_path / "calibrate_joint.json").exists()
+    fig = cj.pl.DRAWN["calibrate_joint"]
+    check_figure(fig, shapes=False)
+    drawn = [ax for ax in fig.axes if ax.axison]
+    assert len(drawn) == len(cj.CONSTRAINTS) + 3
+    everything = next(ax for ax in drawn if ax.get_title().startswith(f"all {len(cj.CONSTRAINTS)} hold"))
+    written = {(round(t.get_position()[0], 12), t.get_position()[1]): int(t.get_text()) for t in everything.texts
+               if t.get_text().isdigit() and t.get_ha() == "center"}
+    counts = {(round(p["density"], 12), p["bond_length"]): sum(p["verdicts"].values()) for p in data["points"]}
+    assert written and all(counts[pt] == n for pt, n in written.items())
+    assert sum(p["all_hold"] for p in data["points"]) == sum(n == len(cj.CONSTRAINTS) for n in written.values())
 
 
 def test_fig2_point_force(tmp_path):

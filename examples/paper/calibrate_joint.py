@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -66,9 +67,11 @@ from typing import Callable, Tuple
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 import paperlib as pl  # noqa: E402
 from energymin.scene import scene_to_dict, with_changes  # noqa: E402
+from energymin.output import style  # noqa: E402
 from energymin.output.provenance import scene_hash  # noqa: E402
 
 STEM = "calibrate_joint"
@@ -410,14 +413,28 @@ def _layer(a, by, densities, bond_lengths, key, **kw):
 OLD_SCAN = pl.DEFAULT_OUT / "calibrate_joint_578377a.json"
 
 
+#: How a constraint's statement reads on the figure: symbols with units, not
+#: the JSON's plain words (which stay as they are, for the readers of the data).
+_DISPLAY = ((re.compile(r"(?<![\\\w])zeta (\S+)"), r"$\\zeta$ = \1"),
+            (re.compile(r"\bp (\S+):"), r"$p$ = \1 pN/nm$^2$:"),
+            (re.compile(r"(?<![\\\w])zeta\b"), r"$\\zeta$"))
+
+
+def display(statement):
+    """A constraint's statement with its symbols in mathtext ("zeta 0.01" -> "$\\zeta$ = 0.01")."""
+    for pattern, repl in _DISPLAY:
+        statement = pattern.sub(repl, statement)
+    return statement
+
+
 def draw(points, densities, bond_lengths, chosen, quick, fine=None, old=None):
     """One panel per constraint and one for all; the fine grid drawn over the coarse one.
 
     old: the points of the old-model scan (same layout); if given, two more
-    panels: all hold on the old model, and how many verdicts differ per point."""
-    fig, ax = pl.new_figure(3, 4 if old else 3, (18 if old else 14, 11))
+    panels: all hold on the old model, and how many verdicts differ per point.
+    The markers' legend sits in the panel slot left free, outside the data."""
     by = {(p["density"], p["bond_length"]): p for p in points}
-    panels = [(c.key, f"{c.figure}: {c.statement}", by) for c in CONSTRAINTS] + [
+    panels = [(c.key, f"{c.figure}: {display(c.statement)}", by) for c in CONSTRAINTS] + [
         ("all", f"all {len(CONSTRAINTS)} hold (number: how many hold)", by)]
     if old:
         old_by = {(p["density"], p["bond_length"]): p for p in old}
@@ -429,6 +446,8 @@ def draw(points, densities, bond_lengths, chosen, quick, fine=None, old=None):
                 diff[pt] = {"all_hold": n == 0, "verdicts": {"all": n == 0}, "n_changed": n}
         panels.append(("all", "verdicts changed from the old model (number: how many)", diff))
     ncol = 4 if old else 3
+    nrow = -(-(len(panels) + 1) // ncol)  # one slot left for the legend
+    fig, ax = pl.new_figure(nrow, ncol, (4.5 * ncol, 3.7 * nrow))
     for k, (key, title, data) in enumerate(panels):
         a = ax[k // ncol, k % ncol]
         _layer(a, data, densities, bond_lengths, key, edgecolors="w", linewidth=0.8)
@@ -445,24 +464,66 @@ def draw(points, densities, bond_lengths, chosen, quick, fine=None, old=None):
                 else:  # off the grid (the seed code's point): beside its marker
                     a.text(rho * 1.25, d, f"{n}", ha="left", va="center", fontsize=8, color="k")
         a.set_xscale("log")
-        a.set_title(title, fontsize=9)
-        a.set_xlabel("rho (1/nm^2)")
-        a.set_ylabel("delta (nm)")
-        a.plot([1e-5], [0.5], "kx", ms=9, mew=2, label="old (1e-5, 0.5)")
+        a.xaxis.set_minor_formatter(NullFormatter())  # decades only (a narrow quick map labels every minor tick)
+        a.set_title(title, fontsize=style.TITLE_SIZE - 1)
+        a.set_xlabel(style.label("linkers.density"))
+        a.set_ylabel(style.label("linkers.bond_length"))
+        a.plot([1e-5], [0.5], "kx", ms=9, mew=2, label="old calibration (1e-5, 0.5)")
         a.plot([CODE_POINT[0]], [CODE_POINT[1]], "k^", ms=8, mfc="none", mew=1.5,
                label=f"seed's code ({CODE_POINT[0]:g}, {CODE_POINT[1]:g})")
         if chosen is not None:
-            a.plot([chosen[0]], [chosen[1]], "k*", ms=14, mfc="gold", label=f"chosen {chosen[0]:g}, {chosen[1]:g}")
+            a.plot([chosen[0]], [chosen[1]], "k*", ms=14, mfc="gold", label=f"chosen ({chosen[0]:g}, {chosen[1]:g})")
         if chosen != OLD_CHOSEN:
             a.plot([OLD_CHOSEN[0]], [OLD_CHOSEN[1]], "k*", ms=11, mfc="none", mew=1.2,
-                   label=f"old-model pick {OLD_CHOSEN[0]:g}, {OLD_CHOSEN[1]:g}")
-        if k == len(CONSTRAINTS):
-            a.legend(fontsize=7, loc="upper right")
-    for k in range(len(panels), ax.size):
-        ax[k // ncol, k % ncol].set_visible(False)
-    fig.suptitle("Joint (rho, delta) calibration: green = the seed's statement holds, red = it fails,"
-                 " blank = not run" f"{' [quick]' if quick else ''}")
+                   label=f"old-model pick ({OLD_CHOSEN[0]:g}, {OLD_CHOSEN[1]:g})")
+    spare = [ax[k // ncol, k % ncol] for k in range(len(panels), ax.size)]
+    for a in spare:
+        a.set_axis_off()
+    handles, labels = ax[0, 0].get_legend_handles_labels()
+    where = spare[0]
+    where.legend(handles, labels, loc="center", fontsize=style.NOTE_SIZE + 1,
+                 title=f"{style.label('linkers.density')}, {style.label('linkers.bond_length')}",
+                 title_fontsize=style.NOTE_SIZE + 1)
+    where.text(0.5, 0.12, "green: the seed's statement holds\nred: it fails\nblank: not run",
+               transform=where.transAxes, ha="center", va="top", fontsize=style.NOTE_SIZE + 1)
+    fig.suptitle(f"Joint calibration of the linker density {style.symbol('linkers.density')} and the Bell length "
+                 f"{style.symbol('linkers.bond_length')} against the seed's statements"
+                 f"{' [quick]' if quick else ''}")
     return fig
+
+
+def replot(json_path, output):
+    """Redraw calibrate_joint.png from a saved calibrate_joint.json, without solving.
+
+    Parameters
+    ----------
+    json_path : path
+        A ``calibrate_joint.json`` written by :func:`main`.
+    output : path
+        Folder for the PNG (the JSON is not rewritten).
+
+    Returns
+    -------
+    Path of the PNG.
+    """
+    data = json.loads(Path(json_path).read_text())
+    old = None
+    if data.get("old_model_scan"):
+        old_path = pl.HERE.parents[1] / data["old_model_scan"]
+        if old_path.exists():
+            old = json.loads(old_path.read_text())["points"]
+    fine = None
+    if data.get("fine_densities"):
+        fine = (tuple(data["fine_densities"]), tuple(data["fine_bond_lengths"]))
+    chosen = tuple(data["chosen"]) if data.get("chosen") else None
+    fig = draw(data["points"], tuple(data["densities"]), tuple(data["bond_lengths"]), chosen,
+               data["quick"], fine=fine, old=old)
+    pl.DRAWN[STEM] = fig
+    out = Path(output)
+    out.mkdir(parents=True, exist_ok=True)
+    png = out / f"{STEM}.png"
+    fig.savefig(png, dpi=110)
+    return png
 
 
 def main(argv=None):
@@ -476,7 +537,12 @@ def main(argv=None):
     ap.add_argument("--points", default="all,code",
                     help="comma-separated: all, coarse, fine, chosen, old-feasible, code, cached, RHO:DELTA")
     ap.add_argument("--cache", default=None, help="folder that keeps each finished point (reused if unchanged)")
+    ap.add_argument("--replot", default=None, metavar="JSON",
+                    help="redraw the PNG from a saved calibrate_joint.json into -o, without solving")
     args = ap.parse_args(argv)
+    if args.replot:
+        pl.log(f"wrote {replot(args.replot, args.output)}")
+        return json.loads(Path(args.replot).read_text())
     q = args.quick
     data = pl.header(args, STEM)
     if q:
