@@ -1,7 +1,7 @@
 """The joint calibration of the linker density rho and the Bell length delta.
 
     python examples/paper/calibrate_joint.py [--quick] [-o OUTDIR] [--workers N]
-        [--points SPEC] [--cache DIR]
+        [--points SPEC] [--cache DIR] [--replot JSON]
 
 The seed states neither the linker density rho nor the Bell length delta.
 This script scans both, rho from 1e-6 to 1e-3 /nm^2 (7 values, half a decade
