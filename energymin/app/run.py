@@ -7,7 +7,6 @@ itself (summary.json, profile.csv, the revolved meshes) is written by
 """
 
 from energymin.output import folders
-from energymin.output.plot import plot_run
 from energymin.output.run_writer import summarize, write_run
 from energymin.solvers.equilibrium import solve
 
@@ -37,6 +36,7 @@ def run_scene(scene, outdir=None, progress=None, overwrite=False):
 
 def write_and_plot(eq, outdir, overwrite=False):
     """Write the output folder of an equilibrium and draw its figures."""
+    from energymin.output.plot import plot_run  # lazy: a run that draws nothing does not load matplotlib (start-up time)
 
     summary = write_run(eq, outdir, overwrite=overwrite)
     plot_run(outdir)
