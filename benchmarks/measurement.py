@@ -1,0 +1,176 @@
+"""What the measuring scripts of issue 15 share: solver overrides, the report header, fits, tables.
+
+Used by benchmarks/size_scaling.py, bvp_ratio.py and targets.py (each a single
+command that writes a markdown report).  Importing this module puts the
+source tree that holds it first on ``sys.path``, so that
+``python benchmarks/size_scaling.py`` measures this tree's energymin (not an
+installed one).
+
+* :func:`parse_overrides` - ``--set solver.method=lbfgs`` options as dotted
+  scene changes, checked against the scene schema (the message names the key);
+* :func:`header` - the command, the machine facts, the load and the git
+  commit (:func:`energymin.verify.timing.machine_facts`), as markdown;
+* :func:`fit_exponent` - least-squares slope of log y against log x;
+* :func:`nlogn_exponent` - the same slope for y = N log N over the same N, the
+  yardstick for "grows faster than N log N";
+* :func:`markdown_table` - rows of cells as a markdown table;
+* :func:`median_time` - median wall time of repeated calls;
+* :func:`blas_threads` - optionally limit BLAS threads for a whole run
+  (``--blas-threads``): the preconditioner's dense build runs outside the
+  minimiser's single-threaded section, and on busy cores multithreaded
+  OpenBLAS there can cost more than the rest of a solve.
+"""
+
+import math
+import os
+import statistics
+import sys
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import numpy  # noqa: E402
+
+from energymin.verify.timing import format_header, machine_facts, time_calls  # noqa: E402
+
+__all__ = [
+    "ROOT",
+    "parse_overrides",
+    "check_overrides",
+    "header",
+    "end_load",
+    "fit_exponent",
+    "nlogn_exponent",
+    "markdown_table",
+    "median_time",
+    "write_text",
+    "fmt",
+    "blas_threads",
+]
+
+
+def _value(text):
+    """A TOML value (``1e-7``, ``true``, ``"x"``) or, failing that, the bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_overrides(items):
+    """``["solver.gtol=1e-7", "solver.method=lbfgs"]`` -> ``{"solver.gtol": 1e-7, ...}``.
+
+    Parameters
+    ----------
+    items : sequence of str
+        ``KEY=VALUE`` with a dotted scene key (docs/scenes.md); the value
+        is read as TOML (numbers, booleans, quoted strings) or else as a
+        bare string.
+
+    Raises
+    ------
+    ValueError
+        An item without ``=``, or a key or value the scene schema refuses
+        (the message names the option and the key).
+    """
+    out = {}
+    for item in items or ():
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--set: KEY=VALUE with a dotted scene key, e.g. solver.gtol=1e-7 (got {item!r})")
+        out[key.strip()] = _value(raw.strip())
+    check_overrides(out)
+    return out
+
+
+def check_overrides(changes):
+    """Raise ValueError if the dotted ``changes`` do not apply to a scene (checked on the tether)."""
+    if not changes:
+        return
+    from energymin.scene import SceneError, with_changes
+    from energymin.verify.reference_problems import tether
+
+    try:
+        with_changes(tether(50), dict(changes))
+    except SceneError as exc:
+        raise ValueError(f"--set: {exc}") from None
+
+
+def header(command, overrides=None, blas=None):
+    """Markdown: the command, the machine facts (load, git commit), the solver overrides, the BLAS limit."""
+    facts = machine_facts()
+    facts["solver overrides (--set)"] = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) or "none"
+    facts["BLAS threads (--blas-threads)"] = "not limited (as energymin runs)" if blas is None else f"limited to {blas}"
+    return format_header(facts, command)
+
+
+def end_load():
+    """A markdown line with the load average at the end of a run."""
+    try:
+        return "- load average (1, 5, 15 min) at end: %.2f, %.2f, %.2f\n" % os.getloadavg()
+    except OSError:  # pragma: no cover
+        return ""
+
+
+def fit_exponent(x, y):
+    """Least-squares slope a of log y = a log x + b over the positive pairs (NaN with fewer than 2)."""
+    x, y = numpy.asarray(x, float), numpy.asarray(y, float)
+    ok = (x > 0) & (y > 0) & numpy.isfinite(y)
+    if ok.sum() < 2:
+        return float("nan")
+    return float(numpy.polyfit(numpy.log(x[ok]), numpy.log(y[ok]), 1)[0])
+
+
+def nlogn_exponent(n):
+    """The slope :func:`fit_exponent` gives for y = N log N over the node counts ``n``.
+
+    N log N has no single exponent: its local slope is 1 + 1/ln N (1.22 at
+    100 nodes, 1.12 at 5000), so a piece "grows faster than N log N" when
+    its fitted exponent exceeds this one over the same N.
+    """
+    n = numpy.asarray(n, float)
+    return fit_exponent(n, n * numpy.log(n))
+
+
+def markdown_table(head, rows):
+    """A markdown table: ``head`` a list of column titles, ``rows`` lists of cells (str)."""
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def median_time(run, repeats):
+    """Median wall time (s) of ``repeats`` calls of ``run()`` and the last result."""
+    times, _, results = time_calls(run, max(1, int(repeats)))
+    return float(statistics.median(times)), results[-1]
+
+
+def write_text(path, text):
+    """Write ``text`` to ``path`` (its folder made) through a temporary file: a whole file or none."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def fmt(x, spec=".3g"):
+    """A number for a table cell; '-' for None or NaN."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return format(x, spec)
+
+
+def blas_threads(limit):
+    """A context manager limiting BLAS to ``limit`` threads (None: no limit, as energymin runs)."""
+    import contextlib
+
+    if limit is None:
+        return contextlib.nullcontext()
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=int(limit), user_api="blas")

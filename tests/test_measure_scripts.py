@@ -1,0 +1,107 @@
+"""The measuring scripts of issue 15 (benchmarks/size_scaling.py, bvp_ratio.py,
+targets.py) in their --quick mode: each writes its markdown report, and the
+report holds what the full run is for (a row per problem, finite fitted
+exponents, errors within the stated accuracy). No time is asserted."""
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from conftest import BENCHMARKS, load_script
+
+
+@pytest.fixture(scope="module")
+def measurement():
+    return load_script(BENCHMARKS / "measurement.py", "measurement")
+
+
+def _table(text, first_header):
+    """The rows (lists of cells) of the markdown table whose header starts with ``first_header``."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"| {first_header} |"))
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip("|").split("|")])
+    return rows
+
+
+def test_fits_against_closed_forms(measurement):
+    n = np.array([100, 200, 400, 800, 1600, 3200, 5000], float)
+    assert measurement.fit_exponent(n, 3.0 * n**2) == pytest.approx(2.0)
+    assert measurement.fit_exponent(n, 7.0 / np.sqrt(n)) == pytest.approx(-0.5)
+    assert math.isnan(measurement.fit_exponent([100], [1.0]))
+    # N log N: the local slope 1 + 1/ln N, 1.22 at 100 and 1.12 at 5000; the fit lies between
+    slope = measurement.nlogn_exponent(n)
+    assert 1 + 1 / math.log(5000) < slope < 1 + 1 / math.log(100)
+
+
+def test_overrides_are_checked_against_the_schema(measurement):
+    assert measurement.parse_overrides(["solver.gtol=1e-7", "solver.method=lbfgs"]) == {
+        "solver.gtol": 1e-7, "solver.method": "lbfgs"}
+    with pytest.raises(ValueError, match="solver.method"):
+        measurement.parse_overrides(["solver.method=newton-raphson-magic"])
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        measurement.parse_overrides(["solver.gtol"])
+
+
+def test_size_scaling_quick(tmp_path):
+    script = load_script(BENCHMARKS / "size_scaling.py", "size_scaling")
+    md, png = tmp_path / "scaling.md", tmp_path / "scaling.png"
+    assert script.main(["--quick", "--markdown", str(md), "--figure", str(png)]) == 0
+    text = md.read_text()
+    assert "git " in text and "load average" in text  # the machine facts and the commit
+    for problem in script.QUICK_PROBLEMS:
+        assert f"### {problem}" in text
+    rows = _table(text, "nodes")
+    assert [r[0] for r in rows] == ["100", "200"] and all(r[1] == "yes" for r in rows)
+    fits = _table(text, "quantity")
+    assert len(fits) == len(script.TIMED) + 3
+    for row in fits:  # every exponent over 100-200 nodes is a finite number
+        assert math.isfinite(float(row[1])), row
+    verdict = _table(text, "piece")
+    assert len(verdict) == len(script.PIECES) + 1
+    assert all(math.isfinite(float(r[1])) and r[3] in ("no", "**yes**") for r in verdict)
+    assert png.stat().st_size > 10_000
+
+
+def test_size_scaling_bad_option_writes_nothing(tmp_path):
+    script = load_script(BENCHMARKS / "size_scaling.py", "size_scaling")
+    md = tmp_path / "x.md"
+    assert script.main(["--quick", "--set", "solver.precondition=cholesky", "--markdown", str(md)]) == 2
+    assert script.main(["--quick", "--problems", "sphere", "--markdown", str(md)]) == 2
+    assert not md.exists()
+
+
+def test_bvp_ratio_quick(tmp_path):
+    script = load_script(BENCHMARKS / "bvp_ratio.py", "bvp_ratio", add_folder_to_path=True)
+    md = tmp_path / "ratio.md"
+    assert script.main(["--quick", "--markdown", str(md)]) == 0
+    rows = _table(md.read_text(), "scene")
+    assert [r[0] for r in rows] == list(script.QUICK_SCENES)
+    for r in rows:
+        bvp_error = float(r[3].split()[0])
+        em_error = float(r[7].split()[0])
+        assert "not converged" not in r[3] and "not reached" not in r[5], r
+        assert bvp_error < 1e-3 and em_error < 1e-3, r  # the quick mode's stated accuracy
+        assert float(r[8]) > 0
+
+
+def test_targets_quick(tmp_path):
+    script = load_script(BENCHMARKS / "targets.py", "targets")
+    md = tmp_path / "targets.md"
+    assert script.main(["--quick", "--markdown", str(md)]) == 0
+    rows = {r[0]: r for r in _table(md.read_text(), "target")}
+    acc, problems, _ = script.STATIC_TARGETS[0]
+    for p in problems:
+        row = rows[f"{p} at 1%"]
+        err = float(re.search(r"worst error ([-+0-9.]+)%", row[3]).group(1))
+        assert abs(err) < 100 * acc, row  # the 1% preset holds on every problem
+        assert row[4] in ("yes", "no (time)"), row
+    wt = next(r for k, r in rows.items() if k.startswith("Fig. 4 WT"))
+    assert float(re.search(r"solves ([0-9.]+) s", wt[3]).group(1)) > 0
+    assert any(k.startswith("cold `energymin run") for k in rows)
+    assert rows["the paper gallery (examples/paper/make_all.py)"][4] == "not measured"
