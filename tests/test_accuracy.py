@@ -4,6 +4,7 @@ uses (the measurements behind the table are in docs/accuracy.md)."""
 
 import json
 
+import numpy as np
 import pytest
 
 from energymin.scene import accuracy
@@ -48,11 +49,47 @@ def test_tenth_percent_preset_tether_force():
     assert abs(eq.pole_force / f0 - 1.0) < 0.001
 
 
+def test_ten_thousandth_preset_small_force():
+    """The cheapest closed-form check of the 0.01% preset (6-8 iterations at 1200 nodes)."""
+    prob, scene, eq = solved("small_force", 1e-4)
+    assert scene.mesh.nodes == 1200 and scene.solver.gtol == 1e-7
+    values, exact = prob.measure(eq), prob.exact(scene, eq)
+    for q, v in values.items():
+        assert abs(v / exact[q] - 1.0) < 1e-4, (q, v, exact[q])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("problem", ["tether", "confined_force"])
+def test_ten_thousandth_preset_against_closed_forms(problem):
+    """Tether radius and force, the confined force's pole height, within 1e-4 of their closed forms
+    (measured -0.0049% on the confined force, +0.0033% on the tether force; docs/accuracy.md)."""
+    prob, scene, eq = solved(problem, 1e-4)
+    values, exact = prob.measure(eq), prob.exact(scene, eq)
+    for q, v in values.items():
+        assert abs(v / exact[q] - 1.0) < 1e-4, (q, v, exact[q])
+
+
+@pytest.mark.slow
+def test_ten_thousandth_preset_on_the_bud():
+    """No closed form: against the Richardson value of 800/1600/3200 nodes at gtol 1e-8, whose
+    observed orders must be clean (between 1 and 3) for the reference to mean anything."""
+    prob, scene, eq = solved("bud", 1e-4)
+    levels = {n: prob.measure(solve(with_changes(prob.scene(n), {"solver.gtol": 1e-8}))) for n in (800, 1600, 3200)}
+    for q, v in prob.measure(eq).items():
+        a, b, c = (levels[n][q] for n in (800, 1600, 3200))
+        order = np.log2((b - a) / (c - b))
+        assert 1.0 < order < 3.0, (q, a, b, c)
+        ref = c + (c - b) / (2.0**order - 1.0)
+        assert abs(v / ref - 1.0) < 1e-4, (q, v, ref)
+
+
 def test_targets_between_presets_get_the_finer_one():
     assert accuracy.settings_for(0.005) == accuracy.PRESETS[0.001]
+    assert accuracy.settings_for(0.0005) == accuracy.PRESETS[0.0001]
     assert accuracy.settings_for(0.5) == accuracy.PRESETS[0.01]
-    with pytest.raises(ValueError, match=r"\[0.001, 1\)"):
-        accuracy.settings_for(1e-4)
+    assert accuracy.settings_for(1e-4) == {"mesh.nodes": 1200, "solver.gtol": 1e-7}
+    with pytest.raises(ValueError, match=r"\[0.0001, 1\)"):
+        accuracy.settings_for(5e-5)
 
 
 def test_cli_accuracy(tmp_path, capsys):

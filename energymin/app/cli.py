@@ -396,8 +396,8 @@ def build_parser():
     size.add_argument("--nodes", type=int, help="override mesh.nodes")
     size.add_argument(
         "--accuracy", type=float, metavar="E",
-        help="relative error wanted, in [0.001, 1): sets mesh.nodes and solver.gtol to the loosest "
-        "measured preset at least that accurate (1%% or 0.1%%, docs/accuracy.md)",
+        help="relative error wanted, in [0.0001, 1): sets mesh.nodes and solver.gtol to the loosest "
+        "measured preset at least that accurate (1%%, 0.1%% or 0.01%%, docs/accuracy.md)",
     )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--resume", action="store_true",

@@ -11,11 +11,18 @@ command that made them and the times):
 * 0.1% (``0.001``): 400 nodes, ``solver.gtol`` 1e-6. Worst +0.086% (the
   tether force, whose 0.08% floor is the fixed-area patch's bent-edge
   correction, docs/model.md); at 200 nodes the bud's energy was -0.12%.
+* 0.01% (``0.0001``): 1200 nodes, ``solver.gtol`` 1e-7. Worst -0.0049%
+  (the confined force's pole height; the bud -0.0042%, the tether force
+  +0.0033%, under the seed's edge condition, which has no finite-patch floor
+  on the tether). 800 nodes reached only -0.009% on the bud and the
+  confined force (no margin), and 1200 nodes at gtol 1e-6 left the bleb at
+  +0.009%; gtol 1e-8 was no more accurate at 1200 nodes and took more
+  iterations; above 1200 unknowns the dense preconditioner gives way to the
+  diagonal one and the tether took 2100-3600 iterations.
 
-A target between two presets gets the finer one. Finer than 0.1% is not
-offered: the tether's finite-patch floor (0.08%) is not a discretisation
-error, so no node count guarantees it; set ``mesh.nodes`` and
-``solver.gtol`` yourself (the bench tables show what they give).
+A target between two presets gets the finer one. Finer than 0.01% is not
+offered; set ``mesh.nodes`` and ``solver.gtol`` yourself (the bench tables
+show what they give).
 """
 
 from energymin.scene.changes import with_changes
@@ -26,6 +33,7 @@ __all__ = ["PRESETS", "settings_for", "apply"]
 PRESETS = {
     0.01: {"mesh.nodes": 100, "solver.gtol": 1e-4},
     0.001: {"mesh.nodes": 400, "solver.gtol": 1e-6},
+    0.0001: {"mesh.nodes": 1200, "solver.gtol": 1e-7},
 }
 
 
@@ -35,7 +43,7 @@ def settings_for(target):
     Parameters
     ----------
     target : float
-        Wanted relative error, in [0.001, 1).
+        Wanted relative error, in [0.0001, 1).
 
     Returns
     -------
@@ -46,7 +54,7 @@ def settings_for(target):
     Raises
     ------
     ValueError
-        Outside [0.001, 1), with the allowed range in the message.
+        Outside [0.0001, 1), with the allowed range in the message.
     """
     target = float(target)
     finest = min(PRESETS)
