@@ -6,8 +6,10 @@
 For every scene of benchmarks/cross_validation.py (``SCENES``: the tethers,
 point forces, pressure, the bleb and the force on linkers, the coat buds):
 
-1. **Reference**: solve_bvp at tol 1e-8 (``energymin.verify.bvp.solve_scene``)
-   from energymin's solution at 800 nodes and ``solver.gtol`` 1e-8.
+1. **Reference**: solve_bvp at tol 1e-8 (``energymin.verify.bvp.solve_scene``;
+   1e-7 where 1e-8 needs more than 20000 mesh nodes, the table's first
+   column says which) from energymin's solution at 800 nodes and
+   ``solver.gtol`` 1e-8.
 2. **The BVP route** (what `energymin bvp --tol TOL` does): energymin's
    answer at the ``--guess-accuracy`` preset (1%: 100 nodes, gtol 1e-4),
    then solve_bvp at ``--tol`` from it.  solve_bvp is started from the
@@ -56,7 +58,11 @@ import cross_validation  # noqa: E402  (benchmarks/cross_validation.py: the scen
 LADDER = ((100, 1e-4), (200, 1e-6), (400, 1e-6), (800, 1e-6), (800, 1e-7), (1200, 1e-7), (1200, 1e-8))
 QUICK_LADDER = ((100, 1e-4), (200, 1e-6))
 QUICK_SCENES = ("small_force", "bud_0.005")
-REFERENCE_NODES, REFERENCE_GTOL, REFERENCE_TOL = 800, 1e-8, 1e-8
+REFERENCE_NODES, REFERENCE_GTOL = 800, 1e-8
+#: (tol, max_nodes) of the reference solve_bvp, tried in turn until one converges: on the
+#: tethers tol 1e-8 exceeds 20000 mesh nodes, while tol 1e-7 converges on 3632 nodes to the
+#: same force and energy within 1e-12 (measured on tether_3um).
+REFERENCE_TOLS = ((1e-8, 20000), (1e-7, 100000), (1e-6, 100000))
 QUICK_REFERENCE_NODES = 400
 
 
@@ -98,9 +104,12 @@ def measure_scene(name, accuracy, tol, repeats, guess_accuracy, ladder, override
         return with_changes(base, {**over, "mesh.nodes": nodes, "solver.gtol": gtol})
 
     t_ref, ref_eq = _timed(lambda: solve(em(reference_nodes, REFERENCE_GTOL)))
-    ref_res = solve_scene(base, eq=ref_eq, tol=REFERENCE_TOL, edge=edge)
+    for ref_tol, max_nodes in REFERENCE_TOLS:
+        ref_res = solve_scene(base, eq=ref_eq, tol=ref_tol, max_nodes=max_nodes, edge=edge)
+        if ref_res.converged:
+            break
     ref = quantities(base, ref_res)
-    progress(f"bvp_ratio {name}: reference {'converged' if ref_res.converged else 'NOT converged'} "
+    progress(f"bvp_ratio {name}: reference at tol {ref_tol:g} {'converged' if ref_res.converged else 'NOT converged'} "
              f"(energymin {t_ref:.2f} s, solve_bvp {ref_res.wall_time_s:.2f} s, mesh {ref_res.mesh_nodes})")
 
     def bvp_route(acc):
@@ -142,6 +151,7 @@ def measure_scene(name, accuracy, tol, repeats, guess_accuracy, ladder, override
         "scene": name,
         "edge": edge,
         "reference_converged": bool(ref_res.converged),
+        "reference_tol": ref_tol,
         "reference": ref,
         "bvp_converged": bool(res.converged),
         "bvp_error": bvp_err,
@@ -166,13 +176,15 @@ def measure_scene(name, accuracy, tol, repeats, guess_accuracy, ladder, override
 
 def format_report(rows, accuracy, tol, head, ladder_settings=LADDER):
     """The markdown report: header, the ratio table, the ladder of every scene."""
+    ref_tols = " or ".join(f"{t:g}" for t in sorted({r["reference_tol"] for r in rows}, reverse=True))
     cells = []
     for r in rows:
         c = r["em_chosen"]
         reached = r["em_at_target"] is not None
         b = r["em_at_bvp"]
         cells.append([
-            r["scene"], r["edge"],
+            r["scene"] + ("" if r["reference_tol"] == REFERENCE_TOLS[0][0] else f" (reference tol {r['reference_tol']:g})"),
+            r["edge"],
             f"{r['bvp_route_s']:.3f} ({r['solve_bvp_s']:.3f})",
             f"{r['bvp_error']:.1e} ({r['bvp_quantity']})" + ("" if r["bvp_converged"] else " **not converged**"),
             f"{r['guess_accuracy']:g}",
@@ -183,7 +195,7 @@ def format_report(rows, accuracy, tol, head, ladder_settings=LADDER):
             "none in the ladder" if b is None else f"{b['nodes']}, {b['gtol']:g}: {b['time']:.3f} s",
         ])
     out = [head, "",
-           f"Reference: solve_bvp at tol {REFERENCE_TOL:g} from energymin at {rows[0]['reference_nodes']} nodes, gtol "
+           f"Reference: solve_bvp at tol {ref_tols} from energymin at {rows[0]['reference_nodes']} nodes, gtol "
            f"{REFERENCE_GTOL:g}. BVP route: energymin at the guess preset, then solve_bvp at tol {tol:g}. "
            f"energymin: the cheapest rung of the ladder within {accuracy:g} of the reference. "
            "Times are medians of the side-by-side repeats, s; ratio = energymin / BVP route.", "",
