@@ -270,8 +270,10 @@ def plot(rows, fits, path):
     n = numpy.array([r["nodes"] for r in rs], float)
     piece_markers = "osD^v<>p"
     for j, key in enumerate(PIECES):
+        slope = (f"dense N^{fits[main][key]['dense']:.2f}, diagonal above {MAX_DENSE}" if key == "precondition_s"
+                 else f"N^{fits[main][key]['all']:.2f}")
         ax_p.loglog(n, [1e3 * r[key] for r in rs], marker=piece_markers[j], color=f"C{j}",
-                    label=f"{dict(TIMED)[key].replace(' (ms)', '')} (N^{fits[main][key]['all']:.2f})")
+                    label=f"{dict(TIMED)[key].replace(' (ms)', '')} ({slope})")
     y0 = max(1e3 * rs[0]["self_contact_s"], 1e-3)
     ax_p.loglog(n, y0 * (n * numpy.log(n)) / (n[0] * numpy.log(n[0])), color="0.5", ls=":", label="N log N guide")
     ax_p.loglog(n, y0 * (n / n[0]) ** 2, color="0.5", ls="-.", label="N² guide")

@@ -18,7 +18,9 @@ command that made them and the times):
   confined force (no margin), and 1200 nodes at gtol 1e-6 left the bleb at
   +0.009%; gtol 1e-8 was no more accurate at 1200 nodes and took more
   iterations; above 1200 unknowns the dense preconditioner gives way to the
-  diagonal one and the tether took 2100-3600 iterations.
+  diagonal one and the tether took 2100-3600 iterations. Not met near a
+  pinch-off: the coat bud at C = 0.016 1/nm (neck 1.4 nm) of
+  docs/cross-validation.md is 1.3e-4 from its solve_bvp reference.
 
 A target between two presets gets the finer one. Finer than 0.01% is not
 offered; set ``mesh.nodes`` and ``solver.gtol`` yourself (the bench tables
