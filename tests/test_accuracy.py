@@ -71,10 +71,13 @@ def test_ten_thousandth_preset_against_closed_forms(problem):
 
 @pytest.mark.slow
 def test_ten_thousandth_preset_on_the_bud():
-    """No closed form: against the Richardson value of 800/1600/3200 nodes at gtol 1e-8, whose
-    observed orders must be clean (between 1 and 3) for the reference to mean anything."""
+    """No closed form: against the Richardson value of 800/1600/3200 nodes at gtol 1e-9 (as in the
+    preset's study, docs/accuracy.md), whose observed orders must be clean (between 1 and 3) for the
+    reference to mean anything. At gtol 1e-8 they are not: the 3200-node pole height fell back
+    below the 1600-node one (306.3240 against 306.3298 nm; above 1200 unknowns the solve has only
+    the diagonal preconditioner)."""
     prob, scene, eq = solved("bud", 1e-4)
-    levels = {n: prob.measure(solve(with_changes(prob.scene(n), {"solver.gtol": 1e-8}))) for n in (800, 1600, 3200)}
+    levels = {n: prob.measure(solve(with_changes(prob.scene(n), {"solver.gtol": 1e-9}))) for n in (800, 1600, 3200)}
     for q, v in prob.measure(eq).items():
         a, b, c = (levels[n][q] for n in (800, 1600, 3200))
         order = np.log2((b - a) / (c - b))
