@@ -104,7 +104,21 @@ def header(command, overrides=None, blas=None):
     facts = machine_facts()
     facts["solver overrides (--set)"] = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) or "none"
     facts["BLAS threads (--blas-threads)"] = "not limited (as energymin runs)" if blas is None else f"limited to {blas}"
+    facts["benchmarks/ against git HEAD"] = _scripts_state()
     return format_header(facts, command)
+
+
+def _scripts_state():
+    """The benchmark scripts that differ from git HEAD (machine_facts covers the package only)."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "status", "--porcelain", "--", "."], cwd=Path(__file__).parent,
+                             capture_output=True, text=True, timeout=10, check=True).stdout
+    except Exception:
+        return "unknown (no git)"
+    changed = [line[3:] for line in out.splitlines() if line.strip()]
+    return ("uncommitted: " + ", ".join(changed)) if changed else "clean"
 
 
 def end_load():
