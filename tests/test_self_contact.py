@@ -92,3 +92,35 @@ def test_random_polylines_agree_with_all_pairs(seed):
         assert numpy.array_equal(self_intersections(r, z), all_pairs_intersections(r, z)), (seed, trial)
         gap = float(abs(rng.normal()) + 0.01)
         assert self_contact(r, z, gap) == all_pairs_contact(r, z, gap), (seed, trial, gap)
+
+
+def test_finely_sampled_curves_agree_with_all_pairs():
+    """Smooth random curves sampled with segments 10 to 100 times shorter than the gap
+    (where each segment has many neighbours within the gap along the curve itself, and
+    the test groups segments into chunks): the same verdict as all pairs, on curves that
+    come near themselves and on curves that do not."""
+    rng = numpy.random.default_rng(100)
+    verdicts = []
+    for trial in range(30):
+        t = numpy.linspace(0.0, 1.0, int(rng.integers(400, 900)))
+        k = numpy.arange(1, 6)
+        cr, cz = rng.normal(size=(2, 5)) / k
+        r = 40 * t + 10 * numpy.sin(2 * numpy.pi * numpy.outer(t, k)) @ cr
+        z = 10 * numpy.cos(2 * numpy.pi * numpy.outer(t, k)) @ cz
+        step = numpy.median(numpy.hypot(numpy.diff(r), numpy.diff(z)))
+        gap = float(step * rng.uniform(10, 60))
+        got = self_contact(r, z, gap)
+        assert got == all_pairs_contact(r, z, gap), (trial, gap)
+        verdicts.append(got)
+    assert 5 <= sum(verdicts) <= 25, verdicts  # both kinds were met
+
+
+def test_a_closing_neck_at_fine_resolution():
+    """The U-shaped neck of width w with segments of w/100: contact for gap > w only."""
+    w = 2.0
+    up = numpy.linspace(0, 100, 5001)
+    theta = numpy.linspace(numpy.pi, 2 * numpy.pi, 161)
+    r = numpy.concatenate([numpy.zeros(5001), w / 2 + w / 2 * numpy.cos(theta[1:]), numpy.full(5000, w)])
+    z = numpy.concatenate([up[::-1], w / 2 * numpy.sin(theta[1:]), up[1:]])
+    assert self_contact(r, z, 1.05 * w)
+    assert not self_contact(r, z, 0.95 * w)

@@ -403,12 +403,22 @@ def self_contact(r, z, gap):
 
     "Far apart" is more than 2 pi gap of arclength: a smooth turn of radius
     gap brings its ends no closer than 2 gap, so only a real contact of two
-    parts of the membrane (a closing neck) counts.  A node can be within gap
-    of a segment only if it is within gap + l/2 of the segment's midpoint,
-    so a k-d tree of the nodes gives the candidates: O(n log n) while the
-    segments are longer than the gap; where they are much shorter, each
-    segment finds its ~2 gap / l neighbours along the curve as candidates
-    (benchmarks/self_contact_scaling.py).
+    parts of the membrane (a closing neck) counts.  The definition: some node
+    lies within ``gap`` of some segment, the closest point of the segment
+    more than 2 pi gap of arclength away from the node.
+
+    O(n log n) at any resolution: the segments are grouped into *chunks* of
+    consecutive segments spanning about ``gap`` of arclength each, every
+    chunk enclosed by a disc (centre its first node, radius R its farthest
+    node).  A node of chunk A within gap of a segment of chunk B needs
+    |c_A - c_B| <= R_A + R_B + gap, which a k-d tree of the centres finds
+    (each chunk queried within 2 R + gap, so that the larger of a pair finds
+    the smaller); pairs of chunks whose arclengths are nowhere more than
+    2 pi gap apart cannot hold a far pair and are dropped.  Only the chunks
+    left, those that come near a part of the curve far from them along it,
+    are searched node by node (each segment against the nodes within
+    gap + l/2 of its midpoint): none on an embedded smooth profile, the two
+    sides of a closing neck (benchmarks/self_contact_scaling.py).
 
     Parameters
     ----------
@@ -426,12 +436,38 @@ def self_contact(r, z, gap):
     ab = b - a
     lengths = numpy.hypot(*ab.T)
     s = numpy.concatenate([[0.0], numpy.cumsum(lengths)])
-    hits = cKDTree(p).query_ball_point(0.5 * (a + b), gap + 0.5 * lengths)
-    counts = numpy.fromiter((len(h) for h in hits), dtype=int, count=len(hits))
-    if counts.sum() == 0:
+    if len(lengths) == 0:
         return False
-    seg = numpy.repeat(numpy.arange(len(hits)), counts)
-    node = numpy.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+    # chunks: runs of segments starting in the same gap-long stretch of arclength
+    label = numpy.floor(s[:-1] / gap)
+    first = numpy.flatnonzero(numpy.concatenate([[True], label[1:] != label[:-1]]))  # (m,) first segment
+    nseg = numpy.diff(numpy.concatenate([first, [len(lengths)]]))  # (m,) segments per chunk
+    last_node = first + nseg  # (m,) the chunk's end node
+    centre = p[first]
+    chunk_of_segment = numpy.repeat(numpy.arange(first.size), nseg)
+    start_dist = numpy.hypot(*(a - centre[chunk_of_segment]).T)
+    radius = numpy.maximum(numpy.maximum.reduceat(start_dist, first), numpy.hypot(*(p[last_node] - centre).T))
+    hits = cKDTree(centre).query_ball_point(centre, 2.0 * radius + gap)
+    counts = numpy.fromiter((len(h) for h in hits), dtype=int, count=len(hits))
+    ca = numpy.repeat(numpy.arange(len(hits)), counts)
+    cb = numpy.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+    near = numpy.hypot(*(centre[ca] - centre[cb]).T) <= radius[ca] + radius[cb] + gap
+    s0, s1 = s[first], s[last_node]
+    can_be_far = numpy.maximum(s1[ca] - s0[cb], s1[cb] - s0[ca]) > 2.0 * numpy.pi * gap
+    keep = near & can_be_far
+    ca, cb = ca[keep], cb[keep]
+    if ca.size == 0:
+        return False
+    # The nodes and segments of the chunks kept, tested as the definition says:
+    # each segment against the nodes a k-d tree finds within gap + l/2 of its midpoint.
+    chunks = numpy.zeros(first.size, bool)
+    chunks[ca] = chunks[cb] = True
+    segs = numpy.flatnonzero(chunks[chunk_of_segment])
+    nodes = numpy.union1d(segs, segs + 1)
+    found = cKDTree(p[nodes]).query_ball_point(0.5 * (a[segs] + b[segs]), gap + 0.5 * lengths[segs])
+    counts = numpy.fromiter((len(h) for h in found), dtype=int, count=len(found))
+    seg = numpy.repeat(segs, counts)
+    node = nodes[numpy.fromiter((k for h in found for k in h), dtype=int, count=int(counts.sum()))]
     L2 = numpy.maximum(lengths[seg] ** 2, 1e-300)
     d = p[node] - a[seg]
     t = numpy.clip(numpy.sum(d * ab[seg], axis=1) / L2, 0.0, 1.0)
