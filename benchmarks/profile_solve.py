@@ -1,6 +1,7 @@
 """Where the time of a solve goes: autograd, numpy, scipy, energymin.
 
     python benchmarks/profile_solve.py [--nodes 100] [--problems tether,bleb,bud,small_force]
+    python benchmarks/profile_solve.py --hessian 100,200,400,800 [--problems tether,bud]
 
 For each bench problem: the wall time of a fresh solve (median of 5), its
 energy-and-gradient evaluations, the time of one evaluation (value_and_grad)
@@ -11,6 +12,12 @@ tracer and backward pass, numpy's Python layer, C builtins (numpy's kernels,
 called from any of them), scipy (L-BFGS-B and linear algebra), energymin.
 The profiler slows Python calls down, so its shares are indicative; the
 per-evaluation times are measured without it.
+
+With ``--hessian N,..``: the cost of one finite-difference Hessian
+(:func:`energymin.solvers.hessian.hessian`, one batched trace of 2n
+gradients) at the solution of each problem at each node count, against one
+value_and_grad there (medians of repeated calls), and of autograd's exact
+Hessian (reverse over reverse) up to 200 nodes.
 """
 
 import argparse
@@ -89,11 +96,41 @@ def profile_problem(name, nodes):
     }
 
 
+def hessian_cost(name, nodes, repeats=7):
+    """ms per value_and_grad, per batched finite-difference Hessian and (n <= 200) per exact autograd Hessian."""
+    import autograd  # lazy: only this mode uses them
+    from energymin.solvers.hessian import hessian
+
+    eq = solve(PROBLEMS[name].scene(nodes))
+    prob, x = eq.problem, eq.x
+    vg = value_and_grad(prob.energy)
+    t_vg = _median_time(lambda: vg(x), 50)
+    t_h = _median_time(lambda: hessian(prob, x), repeats)
+    t_exact = None
+    if x.size <= 200:
+        exact = autograd.hessian(prob.energy)
+        t_exact = _median_time(lambda: exact(x), 3)
+    return {"problem": name, "nodes": nodes, "vg_ms": 1e3 * t_vg, "hessian_ms": 1e3 * t_h,
+            "exact_ms": None if t_exact is None else 1e3 * t_exact}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--nodes", type=int, default=100)
     ap.add_argument("--problems", default="tether,bleb,bud,small_force")
+    ap.add_argument("--hessian", default="", help="node counts: time the finite-difference Hessian instead")
     args = ap.parse_args(argv)
+    if args.hessian:
+        print("| problem | nodes | value_and_grad (ms) | batched FD Hessian (ms) | Hessian / value_and_grad | "
+              "exact autograd Hessian (ms) |")
+        print("|---|---:|---:|---:|---:|---:|")
+        for p in args.problems.split(","):
+            for n in (int(v) for v in args.hessian.split(",")):
+                r = hessian_cost(p, n)
+                exact = "" if r["exact_ms"] is None else f"{r['exact_ms']:.0f}"
+                print(f"| {p} | {n} | {r['vg_ms']:.2f} | {r['hessian_ms']:.1f} | {r['hessian_ms'] / r['vg_ms']:.1f} | "
+                      f"{exact} |", flush=True)
+        return
     rows = [profile_problem(p, args.nodes) for p in args.problems.split(",")]
     cats = ["autograd", "C builtins", "numpy", "scipy", "energymin", "other Python"]
     print("| problem | nodes | solve median (s) | evaluations | value_and_grad (ms) | energy alone (ms) | "

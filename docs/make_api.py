@@ -36,7 +36,7 @@ MODULES_END = "<!-- end of modules -->"
 #: Section heading -> the public names it holds, in the order shown.
 GROUPS = (
     ("Scenes", ("load_scene", "scene_from_dict", "scene_to_dict", "with_changes", "describe", "SceneError")),
-    ("Equilibria", ("solve", "solve_bvp", "check_gradient")),
+    ("Equilibria", ("solve", "solve_bvp", "check_gradient", "check_hessian")),
     ("Kinetics and sweeps", ("simulate", "sweep", "load_sweep")),
     ("Output folders", ("run_scene", "run_kinetics", "read_run", "read_shapes", "read_series")),
     ("Comparing profiles", ("compare", "read_profile")),

@@ -31,6 +31,7 @@ _PUBLIC = {
     "solve": ("energymin.solvers.equilibrium", "solve"),
     "solve_bvp": ("energymin.verify.bvp", "solve_scene"),
     "check_gradient": ("energymin.solvers.minimizer", "check_gradient"),
+    "check_hessian": ("energymin.solvers.hessian", "check_hessian"),
     # kinetics and sweeps
     "simulate": ("energymin.app.scripting", "simulate"),
     "sweep": ("energymin.app.scripting", "sweep"),

@@ -13,6 +13,9 @@ Two kinds of field are provided:
   the coat edge costs no accuracy however it falls between nodes.
 * :class:`MaterialField` -- values tabulated on an area grid, linearly
   interpolated (differentiably in ``a``), constant beyond the ends.
+
+Every field is evaluated elementwise, so area coordinates with leading
+batch axes ((..., m), a batch of profiles) give values of the same shape.
 """
 
 import autograd.numpy as np
@@ -45,7 +48,7 @@ class CoatStep:
         return np.exp(-np.logaddexp(0.0, 2.0 * (a - self.area) / self.width))
 
     def at(self, a):
-        """C at area coordinates ``a`` ((m,) nm^2) -> (m,) 1/nm."""
+        """C at area coordinates ``a`` ((..., m) nm^2) -> (..., m) 1/nm."""
         return self.value * self._sigma(a)
 
     def _primitives(self, a):
@@ -64,20 +67,20 @@ class CoatStep:
 
         Parameters
         ----------
-        bounds : (m+1,) float
-            Increasing area coordinates, nm^2.
-        a_node : (m,) float, optional
+        bounds : (..., m+1) float
+            Increasing area coordinates, nm^2 (leading axes: a batch).
+        a_node : (..., m) float, optional
             A point inside each interval (unused here; see ScaledCoat).
 
         Returns
         -------
-        int_c : (m,) float
+        int_c : (..., m) float
             Integral of C over each interval, nm.
-        int_c2 : (m,) float
+        int_c2 : (..., m) float
             Integral of C^2 over each interval, dimensionless.
         """
         f1, f2 = self._primitives(bounds)
-        return (self.value * (f1[1:] - f1[:-1]), self.value**2 * (f2[1:] - f2[:-1]))
+        return (self.value * (f1[..., 1:] - f1[..., :-1]), self.value**2 * (f2[..., 1:] - f2[..., :-1]))
 
 
 class ScaledCoat:
@@ -101,7 +104,7 @@ class ScaledCoat:
         self.g = g
 
     def at(self, a):
-        """C at area coordinates ``a`` ((m,)) -> (m,) 1/nm."""
+        """C at area coordinates ``a`` ((..., m)) -> (..., m) 1/nm."""
         return self.g.at(a) * self.step.at(a) / self.step.value
 
     def integrals(self, bounds, a_node):
@@ -118,7 +121,7 @@ class UniformField:
         self.value = float(value)
 
     def at(self, a):
-        """Value at area coordinates ``a`` ((m,)) -> (m,)."""
+        """Value at area coordinates ``a`` ((..., m)) -> (..., m)."""
         return self.value + 0.0 * a
 
 
@@ -149,7 +152,7 @@ class MaterialField:
         self.slopes = _pchip_slopes(self.a, self.values)
 
     def at(self, a):
-        """Values at ``a`` ((k,) nm^2), differentiable in ``a``."""
+        """Values at ``a`` ((..., k) nm^2) -> (..., k), differentiable in ``a``."""
         grid = self.a
         k = numpy.clip(numpy.searchsorted(grid, getval(a)) - 1, 0, grid.size - 2)
         a0 = grid[k]

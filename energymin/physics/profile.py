@@ -31,6 +31,12 @@ so the cell areas add up to the exact area of the revolved polyline.
 All functions are written for autograd: no in-place assignment, and every
 division by r is guarded with the double-``where`` idiom so that no NaN
 reaches a gradient.
+
+Every quantity broadcasts over leading *batch* axes: angles ``psi`` of
+shape ``(..., n)`` give node quantities of shape ``(..., n+1)`` and totals
+of shape ``(...,)`` (sums run over the last axis, pads are
+:func:`zero_column`), so that one traced evaluation can hold many profiles
+(the finite-difference Hessian, :mod:`energymin.solvers.hessian`).
 """
 
 from functools import cached_property
@@ -46,6 +52,7 @@ __all__ = [
     "lengths_for_area",
     "angles_from_points",
     "safe_divide",
+    "zero_column",
     "self_intersections",
     "self_contact",
 ]
@@ -60,19 +67,25 @@ def safe_divide(num, den, mask, fill):
 
     Parameters
     ----------
-    num, den : (m,) float
-    mask : (m,) bool
+    num, den : (..., m) float
+    mask : (..., m) bool
         Entries where the quotient is not to be formed.
-    fill : (m,) float or float
+    fill : (..., m) float or float
         Value used where ``mask`` is True.
     """
     den_safe = np.where(mask, 1.0, den)
     return np.where(mask, fill, num / den_safe)
 
 
+def zero_column(x):
+    """Plain zeros shaped ``x.shape[:-1] + (1,)``: the column that pads a
+    node quantity at the pole or the edge, for any leading batch axes."""
+    return numpy.zeros(numpy.shape(x)[:-1] + (1,))
+
+
 def _cumsum0(x):
-    """Cumulative sum with a leading zero: (n,) -> (n+1,)."""
-    return np.concatenate([np.zeros(1), np.cumsum(x)])
+    """Cumulative sum along the last axis with a leading zero: (..., n) -> (..., n+1)."""
+    return np.concatenate([zero_column(x), np.cumsum(x, axis=-1)], axis=-1)
 
 
 class Profile:
@@ -84,25 +97,26 @@ class Profile:
     autograd every operation not done is one not differentiated.  Build one
     with :func:`build_profile` or :func:`profile_for_area`.
 
-    Attributes (n segments, n + 1 nodes, pole first)
+    Attributes (n segments, n + 1 nodes, pole first; a batch of profiles
+    carries the same leading axes ``...`` on every one)
     -------------------------------------------------
-    r : (n+1,) node radii, nm; r[0] = 0
-    z : (n+1,) node heights, nm; z[-1] = 0
-    pole_height : scalar, z[0], nm
-    s : (n+1,) arclength from the pole at the nodes, nm
-    psi : (n,) segment tangent angles, rad
-    lengths : (n,) segment lengths, nm
-    psi_node : (n+1,) tangent angle at the nodes, rad
-    cell_length : (n+1,) dual-cell arclength h_i, nm
-    c1 : (n+1,) meridional curvature d psi / ds, 1/nm
-    c2 : (n+1,) parallel curvature sin(psi) / r, 1/nm (c1 at a pole)
-    H : (n+1,) mean curvature, 1/nm, positive for a cap toward +z
-    cell_area : (n+1,) dual-cell areas, nm^2
-    a_node : (n+1,) area coordinate (area from the pole) at the nodes, nm^2
-    a_mid : (n,) area coordinate at the segment midpoints, nm^2
-    area : scalar, total area, nm^2
-    volume : scalar, volume between the surface and z = 0, nm^3
-    excess_area : scalar, area - pi r_edge^2, nm^2
+    r : (..., n+1) node radii, nm; r[..., 0] = 0
+    z : (..., n+1) node heights, nm; z[..., -1] = 0
+    pole_height : (...,), z[..., 0], nm
+    s : (..., n+1) arclength from the pole at the nodes, nm
+    psi : (..., n) segment tangent angles, rad
+    lengths : (..., n) segment lengths, nm
+    psi_node : (..., n+1) tangent angle at the nodes, rad
+    cell_length : (..., n+1) dual-cell arclength h_i, nm
+    c1 : (..., n+1) meridional curvature d psi / ds, 1/nm
+    c2 : (..., n+1) parallel curvature sin(psi) / r, 1/nm (c1 at a pole)
+    H : (..., n+1) mean curvature, 1/nm, positive for a cap toward +z
+    cell_area : (..., n+1) dual-cell areas, nm^2
+    a_node : (..., n+1) area coordinate (area from the pole) at the nodes, nm^2
+    a_mid : (..., n) area coordinate at the segment midpoints, nm^2
+    area : (...,), total area, nm^2
+    volume : (...,), volume between the surface and z = 0, nm^3
+    excess_area : (...,), area - pi r_edge^2, nm^2
     """
 
     def __init__(self, psi, lengths, closed=False, psi_end=0.0, r=None):
@@ -116,7 +130,7 @@ class Profile:
     @property
     def n(self):
         """Number of segments."""
-        return self.psi.shape[0]
+        return self.psi.shape[-1]
 
     @cached_property
     def dz(self):
@@ -130,11 +144,11 @@ class Profile:
     @cached_property
     def z(self):
         zc = _cumsum0(self.dz)
-        return zc - zc[-1]
+        return zc - zc[..., -1:]
 
     @cached_property
     def pole_height(self):
-        return -np.sum(self.dz)
+        return -np.sum(self.dz, axis=-1)
 
     @cached_property
     def s(self):
@@ -142,20 +156,21 @@ class Profile:
 
     @cached_property
     def cell_length(self):
-        zero = np.zeros(1)
-        half = np.concatenate([zero, 0.5 * self.lengths, zero])  # (n+2,)
-        return half[:-1] + half[1:]
+        zero = zero_column(self.lengths)
+        half = np.concatenate([zero, 0.5 * self.lengths, zero], axis=-1)  # (..., n+2)
+        return half[..., :-1] + half[..., 1:]
 
     @cached_property
     def c1(self):
-        zero = np.zeros(1)
-        psi_ext = np.concatenate([zero, self.psi, np.ones(1) * self.psi_end])  # pole, segments, edge
-        return (psi_ext[1:] - psi_ext[:-1]) / self.cell_length
+        zero = zero_column(self.psi)
+        psi_ext = np.concatenate([zero, self.psi, zero + self.psi_end], axis=-1)  # pole, segments, edge
+        return (psi_ext[..., 1:] - psi_ext[..., :-1]) / self.cell_length
 
     @cached_property
     def psi_node(self):
         psi = self.psi
-        return np.concatenate([np.zeros(1), 0.5 * (psi[:-1] + psi[1:]), np.ones(1) * self.psi_end])
+        zero = zero_column(psi)
+        return np.concatenate([zero, 0.5 * (psi[..., :-1] + psi[..., 1:]), zero + self.psi_end], axis=-1)
 
     @cached_property
     def c2(self):
@@ -174,16 +189,16 @@ class Profile:
     def _half_areas(self):
         # Exact areas of the half frustums on each side of a node.
         r = self.r
-        r_mid = 0.5 * (r[:-1] + r[1:])
-        area_lo = np.pi * (r[:-1] + r_mid) * 0.5 * self.lengths  # half segment after node j
-        area_hi = np.pi * (r_mid + r[1:]) * 0.5 * self.lengths  # half segment before node j+1
+        r_mid = 0.5 * (r[..., :-1] + r[..., 1:])
+        area_lo = np.pi * (r[..., :-1] + r_mid) * 0.5 * self.lengths  # half segment after node j
+        area_hi = np.pi * (r_mid + r[..., 1:]) * 0.5 * self.lengths  # half segment before node j+1
         return r_mid, area_lo, area_hi
 
     @cached_property
     def cell_area(self):
         _, lo, hi = self._half_areas
-        zero = np.zeros(1)
-        return np.concatenate([lo, zero]) + np.concatenate([zero, hi])
+        zero = zero_column(lo)
+        return np.concatenate([lo, zero], axis=-1) + np.concatenate([zero, hi], axis=-1)
 
     @cached_property
     def a_node(self):
@@ -192,18 +207,19 @@ class Profile:
 
     @cached_property
     def a_mid(self):
-        return self.a_node[:-1] + self._half_areas[1]
+        return self.a_node[..., :-1] + self._half_areas[1]
 
     @cached_property
     def area(self):
-        return self.a_node[-1]
+        return self.a_node[..., -1]
 
     @cached_property
     def volume(self):
         # Volume between the surface and the plane z = 0, from the edge to
         # the pole: sum of pi r^2 dz over the frustums (exact for the polyline).
         r = self.r
-        return -np.sum(np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3.0 * self.dz)
+        return -np.sum(np.pi * (r[..., :-1] ** 2 + r[..., :-1] * r[..., 1:] + r[..., 1:] ** 2) / 3.0 * self.dz,
+                       axis=-1)
 
     @cached_property
     def excess_area(self):
@@ -211,7 +227,7 @@ class Profile:
         # pi (r_j + r_j+1) (l_j - dr_j) = 2 pi r_mid l_j (1 - cos psi_j).
         # Exact for the polyline and free of the cancellation of the difference.
         r_mid = self._half_areas[0]
-        return np.sum(4.0 * np.pi * r_mid * self.lengths * np.sin(0.5 * self.psi) ** 2)
+        return np.sum(4.0 * np.pi * r_mid * self.lengths * np.sin(0.5 * self.psi) ** 2, axis=-1)
 
 
 def build_profile(psi, lengths, closed=False, psi_end=0.0):
@@ -248,8 +264,9 @@ def profile_for_area(psi, dt, area):
 
     Parameters
     ----------
-    psi : (n,) float
-        Segment angles, rad.
+    psi : (..., n) float
+        Segment angles, rad; leading axes are a batch of profiles, each
+        with its own length scale.
     dt : (n,) float
         Fractions of the total arclength, positive, summing to 1.
     area : float
@@ -264,9 +281,10 @@ def profile_for_area(psi, dt, area):
 
 
 def _area_scale(psi, dt, area):
-    """The length scale L of :func:`lengths_for_area` and the radii at L = 1."""
+    """The length scale L of :func:`lengths_for_area` ((..., 1), one per
+    profile of a batch) and the radii at L = 1 ((..., n+1))."""
     r_unit = _cumsum0(dt * np.cos(psi))
-    g = np.sum(np.pi * (r_unit[:-1] + r_unit[1:]) * dt)
+    g = np.sum(np.pi * (r_unit[..., :-1] + r_unit[..., 1:]) * dt, axis=-1, keepdims=True)
     return np.sqrt(area / g), r_unit
 
 

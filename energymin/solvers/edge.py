@@ -31,7 +31,7 @@ import autograd.numpy as np
 import numpy
 
 from energymin.solvers.problem import Problem, hessian_diagonal_for_lengths
-from energymin.physics.profile import Profile, lengths_for_area
+from energymin.physics.profile import Profile, lengths_for_area, zero_column
 
 __all__ = ["EDGE_CONDITIONS", "EDGE_TOL", "ClampedProblem", "profile_for_radius", "EdgeRadius", "edge_radius_of"]
 
@@ -56,8 +56,8 @@ def profile_for_radius(psi, dt, radius):
 
     Parameters
     ----------
-    psi : (n,) float
-        Segment angles, rad.
+    psi : (..., n) float
+        Segment angles, rad; leading axes are a batch of profiles.
     dt : (n,) float
         Fractions of the total arclength, positive, summing to 1.
     radius : float
@@ -67,8 +67,8 @@ def profile_for_radius(psi, dt, radius):
     -------
     Profile
     """
-    r_unit = np.concatenate([np.zeros(1), np.cumsum(dt * np.cos(psi))])
-    scale = radius / r_unit[-1]
+    r_unit = np.concatenate([zero_column(psi), np.cumsum(dt * np.cos(psi), axis=-1)], axis=-1)
+    scale = radius / r_unit[..., -1:]
     return Profile(psi, scale * dt, r=scale * r_unit)
 
 

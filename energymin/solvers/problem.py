@@ -8,7 +8,8 @@ and immutable: changing a parameter (a pole-height multiplier, a linker
 field) makes a new one.
 
 A Problem is the energy of the unknowns and nothing else: its value and
-gradient (:meth:`Problem.energy`, autograd), which unknowns describe a
+gradient (:meth:`Problem.energy`, autograd, also of a batch of
+profiles), which unknowns describe a
 surface (:meth:`Problem.admissible`), and the Hessian estimates a
 preconditioner may use (:meth:`Problem.hessian_diagonal`,
 :meth:`Problem.hessian_estimates`).  When to stop is the minimiser's
@@ -60,7 +61,13 @@ class Problem:
         return profile_for_area(x, self.dt, self.area)
 
     def energy(self, x):
-        """Total energy, pN nm (autograd-differentiable)."""
+        """Total energy, pN nm (autograd-differentiable).
+
+        ``x`` of shape (n,) gives a float; a batch (..., n) of angles gives
+        the energies of its profiles, (...,), each as its own evaluation
+        would (:func:`energymin.solvers.hessian.hessian` uses one batched
+        trace for 2 n gradients).
+        """
         p = self.profile(x)
         total = 0.0
         for fn in self.terms.values():

@@ -23,19 +23,19 @@ energy error at 800 nodes; docs/discretisation.md, section 4).
 
 import autograd.numpy as np
 
+from energymin.physics.profile import zero_column
 from energymin.physics.terms import Term
 
 __all__ = ["energy", "term", "cell_bounds", "hessian_estimate"]
 
 
 def cell_bounds(profile):
-    """Area coordinates of the dual-cell boundaries, (n+2,) nm^2."""
-    zero = np.zeros(1)
-    return np.concatenate([zero, profile.a_mid, np.ones(1) * profile.area])
+    """Area coordinates of the dual-cell boundaries, (..., n+2) nm^2."""
+    return np.concatenate([zero_column(profile.a_mid), profile.a_mid, profile.a_node[..., -1:]], axis=-1)
 
 
 def energy(profile, kappa, coat=None):
-    """Bending energy, pN nm.
+    """Bending energy, pN nm: a float, or (...,) for a batch of profiles.
 
     Parameters
     ----------
@@ -47,10 +47,10 @@ def energy(profile, kappa, coat=None):
     """
     H = profile.H
     if coat is None:
-        return kappa * np.sum(H**2 * profile.cell_area)
+        return kappa * np.sum(H**2 * profile.cell_area, axis=-1)
     int_c, _ = coat.integrals(cell_bounds(profile), profile.a_node)
     c_bar = int_c / profile.cell_area
-    return kappa * np.sum((H - c_bar) ** 2 * profile.cell_area)
+    return kappa * np.sum((H - c_bar) ** 2 * profile.cell_area, axis=-1)
 
 
 def hessian_estimate(lin, kappa):

@@ -16,7 +16,7 @@ __all__ = ["energy", "term", "hessian_estimate"]
 
 
 def energy(profile, stiffness, density, phi):
-    """Linker energy, pN nm.
+    """Linker energy, pN nm: a float, or (...,) for a batch of profiles.
 
     Parameters
     ----------
@@ -28,7 +28,7 @@ def energy(profile, stiffness, density, phi):
         Bound fraction on the area coordinate, in [0, 1].
     """
     phi_nodes = phi.at(profile.a_node)
-    return 0.5 * density * stiffness * np.sum(phi_nodes * profile.z**2 * profile.cell_area)
+    return 0.5 * density * stiffness * np.sum(phi_nodes * profile.z**2 * profile.cell_area, axis=-1)
 
 
 def hessian_estimate(lin, stiffness, density, phi):

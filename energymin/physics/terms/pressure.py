@@ -32,6 +32,7 @@ import autograd.numpy as np
 import numpy
 
 from energymin.physics.fields import CoatStep, MaterialField
+from energymin.physics.profile import zero_column
 from energymin.physics.terms import Term
 
 __all__ = ["energy", "region_energy", "term", "region", "WholePatch", "frozen_ring", "ring_force", "region_volume"]
@@ -54,12 +55,12 @@ class WholePatch:
     width = None
 
     def at(self, a):
-        """sigma at area coordinates ``a`` ((m,)) -> ones (m,)."""
+        """sigma at area coordinates ``a`` ((..., m)) -> ones (..., m)."""
         return 1.0 + 0.0 * a
 
     def integrals(self, bounds, a_node=None):
-        """Integrals of sigma and sigma^2 over consecutive intervals of ``bounds``: two (m,)."""
-        d = bounds[1:] - bounds[:-1]
+        """Integrals of sigma and sigma^2 over consecutive intervals of ``bounds`` ((..., m+1)): two (..., m)."""
+        d = bounds[..., 1:] - bounds[..., :-1]
         return d, d
 
 
@@ -92,42 +93,42 @@ def _weights(profile, step):
 
     Returns
     -------
-    mean : (n,) float
+    mean : (..., n) float
         Mean of sigma over each segment's area interval.
-    w0, w1 : (n,) float
+    w0, w1 : (..., n) float
         int (1 - t) dsigma and int t dsigma over each segment, t the
         fraction of the segment's area (the weights of its two end nodes).
     """
     a = profile.a_node
-    h = a[1:] - a[:-1]
+    h = a[..., 1:] - a[..., :-1]
     integral, _ = step.integrals(a)
     mean = integral / h
     sig = step.at(a)
-    w1 = sig[1:] - mean
-    w0 = mean - sig[:-1]
+    w1 = sig[..., 1:] - mean
+    w0 = mean - sig[..., :-1]
     return mean, w0, w1
 
 
 def _frustums(profile):
     r = profile.r
-    return np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3.0 * profile.dz
+    return np.pi * (r[..., :-1] ** 2 + r[..., :-1] * r[..., 1:] + r[..., 1:] ** 2) / 3.0 * profile.dz
 
 
 def ring_force(profile, step, ring=None):
     """pi int sigma'(a) R(a) z-weight: the frozen ring term per unit p and z.
 
-    Returns the (n+1,) nodal weights c_i such that the ring term is
+    Returns the (..., n+1) nodal weights c_i such that the ring term is
     p sum_i c_i z_i (nm^2); ``ring`` is R(a) (a field, nm^2) or None for
     the profile's own r^2.
     """
     _, w0, w1 = _weights(profile, step)
     R = profile.r**2 if ring is None else ring.at(profile.a_node)
-    zero = np.zeros(1)
-    return np.pi * R * (np.concatenate([w0, zero]) + np.concatenate([zero, w1]))
+    zero = zero_column(w0)
+    return np.pi * R * (np.concatenate([w0, zero], axis=-1) + np.concatenate([zero, w1], axis=-1))
 
 
 def region_energy(profile, pressure, step, ring=None):
-    """Energy of the minimiser's pressure term on a region, pN nm.
+    """Energy of the minimiser's pressure term on a region, pN nm (float, or (...,) for a batch).
 
     Parameters
     ----------
@@ -141,8 +142,8 @@ def region_energy(profile, pressure, step, ring=None):
         fixed point, -p V_region up to the discretisation).
     """
     mean, _, _ = _weights(profile, step)
-    slab = pressure * np.sum(mean * _frustums(profile))
-    return slab + pressure * np.sum(ring_force(profile, step, ring) * profile.z)
+    slab = pressure * np.sum(mean * _frustums(profile), axis=-1)
+    return slab + pressure * np.sum(ring_force(profile, step, ring) * profile.z, axis=-1)
 
 
 def region_volume(profile, step):

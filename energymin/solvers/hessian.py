@@ -1,0 +1,173 @@
+"""The Hessian of a problem's energy at the cost of a few gradients.
+
+autograd's exact Hessian (reverse over reverse, :func:`autograd.hessian`)
+runs one backward pass of the gradient per unknown: n traced passes of
+70 to 130 primitives each, each primitive 5 to 15 us of Python whatever
+the size of its arrays.  The arrays of one profile are tiny (n + 1 numbers),
+so what costs is the number of traced passes, not their width.
+
+:func:`hessian` therefore takes central differences of the *exact* autograd
+gradient, with all 2 n perturbed copies of the unknowns in one batched
+evaluation: the profile and the terms broadcast over a leading batch axis
+(:mod:`energymin.physics.profile`), ``problem.energy`` of a (K, n) array is
+(K,), and one ``grad`` of the sum gives all K gradients in one trace.
+Column j is (g(x + h e_j) - g(x - h e_j)) / (2 h); the result is
+symmetrised.  The batch is cut into chunks of at most :data:`MAX_ELEMENTS`
+numbers per array, so memory stays bounded; beyond
+:data:`~energymin.solvers.precondition.MAX_DENSE` unknowns a dense Hessian
+is not offered.
+
+The Hessian in the segment angles is dense (heights and radii are
+cumulative sums of the angles), so colouring Hessian-vector products would
+not save passes.
+
+:func:`check_hessian` compares it with autograd's exact Hessian, like
+:func:`energymin.solvers.minimizer.check_gradient` for the gradient, and
+:func:`modified_cholesky` makes it positive definite for a Newton step or a
+preconditioner (Nocedal & Wright, Numerical Optimization, 2nd ed.,
+Algorithm 3.3: Cholesky with an added multiple of the identity, here of the
+bending diagonal estimate).
+"""
+
+import autograd.numpy as anp
+import numpy
+from autograd import grad
+from autograd import hessian as _exact_hessian
+from scipy.linalg import cholesky, LinAlgError
+
+from energymin.solvers.precondition import MAX_DENSE
+
+__all__ = ["hessian", "check_hessian", "modified_cholesky", "STEP", "MAX_ELEMENTS"]
+
+#: Central-difference step in the segment angles, rad.  The error of a
+#: central difference of the gradient is truncation O(h^2 g''') plus
+#: rounding O(eps |g| / h); against the exact Hessian at 30 segments of
+#: every kind of scene (tests/test_hessian.py) it was smallest near
+#: h = 1e-5 (docs/accuracy.md, "Second-order: the batched Hessian").
+STEP = 1e-5
+#: Largest number of entries of one array of the batched evaluation
+#: (2e6 float64: 16 MB per array of the trace).
+MAX_ELEMENTS = 2_000_000
+
+
+def _batched_gradient(problem):
+    """x (K, n) -> (K, n) gradients of ``problem.energy`` row by row, in one trace."""
+    return grad(lambda X: anp.sum(problem.energy(X)))
+
+
+def hessian(problem, x, step=STEP, symmetrise=True):
+    """The Hessian of ``problem.energy`` at ``x`` by central differences of its exact gradient.
+
+    Parameters
+    ----------
+    problem : Problem
+        Any problem whose ``energy`` broadcasts over a leading batch axis
+        (:class:`~energymin.solvers.problem.Problem`,
+        :class:`~energymin.solvers.edge.ClampedProblem`).
+    x : (n,) float
+        Segment angles, rad.
+    step : float
+        Finite-difference step h, rad (> 0).
+    symmetrise : bool
+        Return (H + H^T) / 2 (default); False returns the differences as
+        they are (row j the difference of the gradients in psi_j).
+
+    Returns
+    -------
+    (n, n) float
+        d^2 E / d psi_i d psi_j, pN nm / rad^2, symmetric.  Not finite where
+        a perturbed profile has no finite energy (a profile through the axis).
+
+    Raises
+    ------
+    ValueError
+        ``n`` above :data:`~energymin.solvers.precondition.MAX_DENSE`, or a
+        step that is not positive.
+    """
+    x = numpy.asarray(x, float)
+    n = x.size
+    if x.ndim != 1:
+        raise ValueError(f"hessian: x must be one profile's angles, shape (n,) (got {x.shape})")
+    if n > MAX_DENSE:
+        raise ValueError(f"hessian: at most MAX_DENSE = {MAX_DENSE} unknowns for a dense Hessian (got {n})")
+    if not step > 0:
+        raise ValueError(f"hessian: step must be > 0 (got {step!r})")
+    shifts = step * numpy.eye(n)
+    X = numpy.concatenate([x + shifts, x - shifts])  # (2n, n): row j is x + h e_j, row n + j is x - h e_j
+    gradient = _batched_gradient(problem)
+    rows = max(1, MAX_ELEMENTS // (n + 1))
+    G = numpy.concatenate([gradient(X[k:k + rows]) for k in range(0, 2 * n, rows)])
+    H = (G[:n] - G[n:]) / (2.0 * step)  # row j: d g / d psi_j
+    return 0.5 * (H + H.T) if symmetrise else H
+
+
+def check_hessian(problem, x, step=STEP, rtol=1e-6):
+    """Compare :func:`hessian` with autograd's exact Hessian (reverse over reverse).
+
+    Parameters
+    ----------
+    problem : Problem
+    x : (n,) float
+        Where to check, rad.
+    step : float
+        Finite-difference step of :func:`hessian`, rad.
+    rtol : float
+        Allowed error relative to the largest exact entry.
+
+    Returns
+    -------
+    agrees : bool
+        ``max_error <= rtol``.
+    max_error : float
+        max_ij |H_fd - H_exact| / max_ij |H_exact|.
+    """
+    x = numpy.asarray(x, float)
+    exact = numpy.asarray(_exact_hessian(problem.energy)(x))
+    fd = hessian(problem, x, step)
+    denom = max(float(numpy.max(numpy.abs(exact))), 1e-300)
+    err = float(numpy.max(numpy.abs(fd - exact)) / denom)
+    return bool(err <= rtol), err
+
+
+def modified_cholesky(H, scale, beta=1e-3, max_tries=60):
+    """A Cholesky factor of H + tau D, the smallest tau >= 0 tried that makes it positive definite.
+
+    Nocedal & Wright's Algorithm 3.3 on the scaled matrix
+    A = D^-1/2 H D^-1/2 (unit diagonal where H agrees with its estimate D):
+    tau = 0 if the diagonal of A is positive, else beta - min(diag A); then
+    doubled (from at least beta) until the factorisation succeeds.
+
+    Parameters
+    ----------
+    H : (n, n) float
+        Symmetric Hessian, pN nm / rad^2.
+    scale : (n,) float
+        Positive diagonal D, same units (the bending estimate
+        :meth:`~energymin.solvers.problem.Problem.hessian_diagonal`).
+    beta : float
+        Smallest shift tried, relative to D.
+    max_tries : int
+
+    Returns
+    -------
+    L : (n, n) float or None
+        Lower triangular, L L^T = H + tau D; None if H is not finite or no
+        shift up to 2^max_tries beta worked.
+    tau : float
+        The shift used (dimensionless, in units of D).
+    """
+    H = numpy.asarray(H, float)
+    if not numpy.all(numpy.isfinite(H)):
+        return None, float("inf")
+    root = numpy.sqrt(numpy.asarray(scale, float))
+    A = H / root[:, None] / root[None, :]
+    low = float(numpy.min(numpy.diag(A)))
+    tau = 0.0 if low > 0.0 else beta - low
+    eye = numpy.eye(H.shape[0])
+    for _ in range(max_tries):
+        try:
+            L = cholesky(A + tau * eye, lower=True, check_finite=False)
+            return root[:, None] * L, tau
+        except LinAlgError:
+            tau = max(2.0 * tau, beta)
+    return None, tau
