@@ -166,5 +166,7 @@ def test_cli_bench_rejects_bad_setting(capsys):
 
     assert main(["bench", "--problems", "sphere", "--nodes", "40", "--gtol", "0"]) == 2
     assert "solver.gtol" in capsys.readouterr().err
-    assert main(["bench", "--problems", "sphere", "--nodes", "40", "--method", "newton"]) == 2
+    assert main(["bench", "--problems", "sphere", "--nodes", "40", "--method", "bfgs"]) == 2
     assert "solver.method" in capsys.readouterr().err
+    assert main(["bench", "--problems", "sphere", "--nodes", "40", "--precondition", "exact"]) == 2
+    assert "solver.precondition" in capsys.readouterr().err

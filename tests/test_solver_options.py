@@ -28,8 +28,9 @@ def small(**changes):
 @pytest.mark.parametrize(
     "changes",
     [{"solver.method": "trust-krylov"}, {"solver.precondition": "diagonal"},
-     {"solver.method": "trust-krylov", "solver.precondition": "diagonal"}],
-    ids=["trust-krylov", "diagonal", "trust-krylov-diagonal"],
+     {"solver.method": "trust-krylov", "solver.precondition": "diagonal"},
+     {"solver.method": "newton"}, {"solver.method": "lbfgs-newton"}, {"solver.precondition": "hessian"}],
+    ids=["trust-krylov", "diagonal", "trust-krylov-diagonal", "newton", "lbfgs-newton", "hessian"],
 )
 def test_small_force_same_equilibrium(changes):
     ref = small()
@@ -70,9 +71,11 @@ def test_loose_gtol_holds_pole_to_gtol():
 
 def test_unknown_method_rejected():
     with pytest.raises(SceneError, match="solver.method"):
-        with_changes(small_force(NODES), {"solver.method": "newton"})
+        with_changes(small_force(NODES), {"solver.method": "bfgs"})
     with pytest.raises(ValueError, match="unknown method"):
-        minimize(None, np.zeros(3), method="newton")
+        minimize(None, np.zeros(3), method="bfgs")
+    with pytest.raises(ValueError, match="unknown precondition"):
+        minimize(None, np.zeros(3), precondition="exact")
 
 
 def coat_problem(n=40):
@@ -82,8 +85,9 @@ def coat_problem(n=40):
     return Problem(grid.graded(n, 0.2), sc.membrane.area, build_terms(sc), sc.membrane.kappa)
 
 
-@pytest.mark.parametrize("options", [{}, {"precondition": "diagonal"}, {"method": "trust-krylov"}],
-                         ids=["lbfgs", "lbfgs-diagonal", "trust-krylov"])
+@pytest.mark.parametrize("options", [{}, {"precondition": "diagonal"}, {"method": "trust-krylov"},
+                                     {"method": "newton"}, {"method": "lbfgs-newton"}, {"precondition": "hessian"}],
+                         ids=["lbfgs", "lbfgs-diagonal", "trust-krylov", "newton", "lbfgs-newton", "lbfgs-hessian"])
 def test_iteration_log(options):
     """One log row per iteration (over restarts); every accepted step lowers
     the energy (the line search's sufficient decrease, the trust region's
@@ -127,3 +131,97 @@ def test_spent_budget_stops_the_stages_and_says_so():
     assert eq.iterations == 2
     assert "the iteration budget solver.maxiter = 2 is spent" in eq.message
     assert eq.message.endswith("; stopped after stage 1 of 3")
+
+
+def test_newton_agrees_with_lbfgs_and_converges_fast():
+    """From a flat start on the coat bud: the same minimum as L-BFGS (to the
+    tolerance), in fewer iterations (15 against 25), each with at most one
+    Hessian; below a scaled gradient of 1e-3 the steps divide it by at least
+    4 on average (a stale factor's step is kept without a new Hessian only if
+    it divides it by 4; measured: 5 to 8 each)."""
+    prob = coat_problem()
+    ref = minimize(prob, np.zeros(prob.n), 1e-10)
+    m = minimize(prob, np.zeros(prob.n), 1e-10, method="newton")
+    assert m.converged and m.status == "converged", m.message
+    assert m.energy == pytest.approx(ref.energy, rel=1e-12)
+    assert np.max(np.abs(m.x - ref.x)) <= 1e-6 * np.max(np.abs(ref.x))
+    assert 0 < m.hessians <= m.iterations < ref.iterations
+    g = m.log.scaled_gradient
+    late = np.flatnonzero(g < 1e-3)
+    assert late.size >= 3
+    assert (g[-1] / g[late[0]]) ** (1.0 / (late.size - 1)) <= 0.25
+
+
+def test_polish_and_hessian_preconditioner_count_their_hessians():
+    prob = coat_problem()
+    polish = minimize(prob, np.zeros(prob.n), 1e-10, method="lbfgs-newton")
+    assert polish.converged and polish.hessians >= 1
+    # the L-BFGS part stopped at the hand-over measure, Newton took it from there
+    from energymin.solvers.newton import POLISH_FROM
+    g = polish.log.scaled_gradient
+    handover = np.flatnonzero(g <= POLISH_FROM)[0]
+    newton_steps = polish.iterations - handover - 1
+    assert 1 <= polish.hessians <= newton_steps
+    assert (g[-1] / g[handover]) ** (1.0 / newton_steps) <= 0.25
+    pre = minimize(prob, np.zeros(prob.n), 1e-8, precondition="hessian")
+    assert pre.converged and pre.hessians == 1 + pre.restarts
+    assert minimize(prob, np.zeros(prob.n), 1e-10).hessians == 0
+
+
+def test_newton_backtracks_from_inadmissible_points():
+    """Newton's line search never evaluates an inadmissible point: here the
+    first three trial points of the first step are declared inadmissible
+    (as a profile through the axis would be); the search halves the step
+    three times, evaluates only admissible points, and reaches the minimum
+    L-BFGS finds."""
+    from dataclasses import dataclass
+
+    prob = coat_problem()
+    ref = minimize(prob, np.zeros(prob.n), 1e-10)
+    rejected, evaluated = [], []
+
+    @dataclass(frozen=True)
+    class Fenced(Problem):
+        def admissible(self, x):
+            if np.any(x) and len(rejected) < 3:
+                rejected.append(np.array(x, copy=True))
+                return False
+            return Problem.admissible(self, x)
+
+        def energy(self, x):
+            if np.ndim(x) == 1:
+                evaluated.append(np.array(getattr(x, "_value", x), copy=True))
+            return Problem.energy(self, x)
+
+    fenced = Fenced(prob.dt, prob.area, prob.terms, prob.kappa)
+    m = minimize(fenced, np.zeros(prob.n), 1e-10, method="newton")
+    assert m.converged, m.message
+    assert len(rejected) == 3
+    # the trial steps halve: x0 + p, x0 + p/2, x0 + p/4 (x0 = 0)
+    assert np.allclose(rejected[1], 0.5 * rejected[0], rtol=0, atol=1e-15)
+    assert np.allclose(rejected[2], 0.25 * rejected[0], rtol=0, atol=1e-15)
+    assert not any(np.array_equal(e, r) for e in evaluated for r in rejected)
+    assert any(np.allclose(e, 0.125 * rejected[0], rtol=0, atol=1e-15) for e in evaluated)
+    assert m.energy == pytest.approx(ref.energy, rel=1e-12)
+
+
+def test_newton_methods_beyond_max_dense_are_lbfgs(monkeypatch):
+    from energymin.solvers import minimizer
+
+    monkeypatch.setattr(minimizer, "MAX_DENSE", 10)
+    prob = coat_problem()
+    m = minimize(prob, np.zeros(prob.n), 1e-8, method="newton")
+    assert m.converged and m.hessians == 0
+    assert "L-BFGS beyond MAX_DENSE" in m.message
+
+
+def test_newton_tether_force():
+    sc = tether(NODES)
+    f0 = closed_forms.tether_force(sc.membrane.kappa, sc.membrane.tension)
+    ref = solve(sc)
+    for method in ("newton", "lbfgs-newton"):
+        eq = solve(with_changes(sc, {"solver.method": method}))
+        assert eq.converged, eq.message
+        assert eq.hessians > 0
+        assert eq.pole_force == pytest.approx(f0, rel=1e-2)
+        assert eq.pole_force == pytest.approx(ref.pole_force, rel=1e-4)

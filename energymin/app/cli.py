@@ -5,7 +5,7 @@
     energymin plot OUTDIR [--x KEY] [--y KEY]
     energymin sweep SWEEP.toml [-o DIR] [--workers N] [--scheduler ADDRESS] [--overwrite] [--quiet]
     energymin bench [--problems P,..] [--nodes N,..] [--repeats R] [--plot PNG] [--markdown MD]
-                    [--gtol G,..] [--history M,..] [--distribution D,..] [--method M,..]
+                    [--gtol G,..] [--history M,..] [--distribution D,..] [--method M,..] [--precondition P,..]
     energymin compare A B [--scene SCENE.toml] [--length-unit X] [--columns r,z] [--flip-z] [--psi-sign -1]
                           [--H-sign -1] [--order auto|pole-first|edge-first] [--tolerance T] [--plot PNG] [--json FILE]
     energymin bvp SCENE.toml [-o OUTDIR] [--nodes N] [--tol T] [--max-nodes M] [--edge paper|frame] [--overwrite] [--quiet]
@@ -255,6 +255,7 @@ def _bench_settings(args):
         ("history", "solver.history", int),
         ("distribution", "mesh.distribution", str),
         ("method", "solver.method", str),
+        ("precondition", "solver.precondition", str),
     ):
         raw = getattr(args, opt)
         if raw:
@@ -441,7 +442,8 @@ def build_parser():
     p.add_argument("--gtol", help="solver.gtol values to compare (comma-separated)")
     p.add_argument("--history", help="solver.history (L-BFGS memory) values to compare")
     p.add_argument("--distribution", help="mesh.distribution values to compare (adaptive,uniform)")
-    p.add_argument("--method", help="solver.method values to compare (lbfgs,trust-krylov)")
+    p.add_argument("--method", help="solver.method values to compare (lbfgs,trust-krylov,newton,lbfgs-newton)")
+    p.add_argument("--precondition", help="solver.precondition values to compare (gauss-newton,hessian,diagonal)")
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("compare", help="compare two profiles (run folders or other codes' files)")

@@ -184,11 +184,12 @@ TABLES: dict = {
                     "iteration budget of one solve (all stages and outer loops)"),
             KeySpec("history", "int", interval(3, 200), "", "L-BFGS memory"),
             KeySpec(
-                "method", "str", one_of("lbfgs", "trust-krylov"), "",
-                "minimiser: L-BFGS-B or trust-region Newton-Krylov",
+                "method", "str", one_of("lbfgs", "trust-krylov", "newton", "lbfgs-newton"), "",
+                "minimiser: L-BFGS-B, trust-region Newton-Krylov, Newton with the batched Hessian, or L-BFGS"
+                " then a Newton polish",
             ),
             KeySpec(
-                "precondition", "str", one_of("gauss-newton", "diagonal"), "",
+                "precondition", "str", one_of("gauss-newton", "hessian", "diagonal"), "",
                 "change of variables of the minimiser",
             ),
         ),

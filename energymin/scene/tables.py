@@ -205,10 +205,14 @@ class Solver:
     history : int
         Number of L-BFGS correction pairs kept, 3 to 200.
     method : str
-        ``"lbfgs"`` (default) or ``"trust-krylov"`` (trust-region Newton with
-        autograd Hessian-vector products; measured slower, docs/accuracy.md).
+        ``"lbfgs"`` (default), ``"trust-krylov"`` (trust-region Newton with
+        autograd Hessian-vector products; measured slower, docs/accuracy.md),
+        ``"newton"`` (modified Newton with the batched finite-difference
+        Hessian) or ``"lbfgs-newton"`` (L-BFGS to a scaled gradient of 1e-3,
+        then Newton).
     precondition : str
-        ``"gauss-newton"`` (default) or ``"diagonal"``.
+        ``"gauss-newton"`` (default), ``"hessian"`` (the finite-difference
+        Hessian, made positive definite) or ``"diagonal"``.
     """
 
     gtol: float = 1e-6

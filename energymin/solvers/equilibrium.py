@@ -97,6 +97,9 @@ class Equilibrium:
     message : str
     hessian_products : int
         Hessian-vector products (``solver.method = "trust-krylov"`` only).
+    hessians : int
+        Dense finite-difference Hessians (``solver.method = "newton"`` or
+        ``"lbfgs-newton"``, ``solver.precondition = "hessian"``).
     crosses_itself : bool
         Two non-adjacent segments of the profile cross or touch (the
         membrane overlaps itself: not an embedded surface).
@@ -122,6 +125,7 @@ class Equilibrium:
     crosses_itself: bool = False
     message: str = ""
     edge_iterations: object = None
+    hessians: int = 0
 
     @property
     def nodes(self):
@@ -494,6 +498,7 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
         wall_time_s=time.perf_counter() - t_start,
         message=message,
         hessian_products=tally.hessian_products,
+        hessians=tally.hessians,
         crosses_itself=crosses,
         edge_iterations=tally.edge_iterations if tally.edge is not None else None,
     )

@@ -14,7 +14,7 @@ evaluation: the profile and the terms broadcast over a leading batch axis
 Column j is (g(x + h e_j) - g(x - h e_j)) / (2 h); the result is
 symmetrised.  The batch is cut into chunks of at most :data:`MAX_ELEMENTS`
 numbers per array, so memory stays bounded; beyond
-:data:`~energymin.solvers.precondition.MAX_DENSE` unknowns a dense Hessian
+:data:`MAX_DENSE` unknowns a dense Hessian
 is not offered.
 
 The Hessian in the segment angles is dense (heights and radii are
@@ -35,9 +35,12 @@ from autograd import grad
 from autograd import hessian as _exact_hessian
 from scipy.linalg import cholesky, LinAlgError
 
-from energymin.solvers.precondition import MAX_DENSE
+__all__ = ["hessian", "check_hessian", "modified_cholesky", "STEP", "MAX_ELEMENTS", "MAX_DENSE"]
 
-__all__ = ["hessian", "check_hessian", "modified_cholesky", "STEP", "MAX_ELEMENTS"]
+#: Largest number of unknowns for a dense Hessian or its factorisation
+#: (O(n^2) memory, O(n^3) work); beyond it the preconditioner uses the
+#: diagonal estimate (re-exported as :data:`energymin.solvers.precondition.MAX_DENSE`).
+MAX_DENSE = 1200
 
 #: Central-difference step in the segment angles, rad.  The error of a
 #: central difference of the gradient is truncation O(h^2 g''') plus
@@ -81,7 +84,7 @@ def hessian(problem, x, step=STEP, symmetrise=True):
     Raises
     ------
     ValueError
-        ``n`` above :data:`~energymin.solvers.precondition.MAX_DENSE`, or a
+        ``n`` above :data:`MAX_DENSE`, or a
         step that is not positive.
     """
     x = numpy.asarray(x, float)

@@ -20,7 +20,7 @@ it, warm-started from the last shape:
 :func:`solve_shape` runs them; a :class:`Tally` counts what they spend.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy
 
@@ -29,6 +29,7 @@ from energymin.physics import model
 from energymin.physics.terms import pressure as pressure_term
 from energymin.solvers.edge import ClampedProblem
 from energymin.solvers.minimizer import minimize
+from energymin.solvers.newton import HessianMemory
 from energymin.solvers.problem import Problem
 
 __all__ = ["Tally", "solve_shape", "make_problem", "pole_penalty_weight", "POLE_TOL", "MAX_OUTER", "RING_TOL"]
@@ -100,6 +101,10 @@ class Tally:
     iterations: int = 0
     evaluations: int = 0
     hessian_products: int = 0
+    hessians: int = 0
+    #: The last modified-Hessian factor (Newton, or the Hessian
+    #: preconditioner), carried between the minimisations of the solve.
+    hessian_memory: object = field(default_factory=HessianMemory)
     pole_iterations: int = 0
     linker_iterations: int = 0
     linker_stall: object = None
@@ -115,6 +120,7 @@ class Tally:
         self.iterations += minimum.iterations
         self.evaluations += minimum.evaluations
         self.hessian_products += minimum.hessian_products
+        self.hessians += minimum.hessians
 
     def budget(self, maxiter):
         """Iterations left of the solve's budget ``solver.maxiter`` (at least 1)."""
@@ -202,7 +208,7 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
     if scene.pole is None and edge is None:
         prob = make_problem(scene, dt, phi, 0.0, 0.0, coat, ring)
         m = minimize(prob, x, gtol, tally.budget(s.maxiter), s.history, precondition=s.precondition,
-                     method=s.method)
+                     method=s.method, memory=tally.hessian_memory)
         tally.count(m)
         return prob, m, 0.0, True
     pole = scene.pole is not None
@@ -216,7 +222,7 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
     for k in range(MAX_OUTER):
         prob = make_problem(scene, dt, phi, multiplier, mu, coat, ring, None if edge is None else edge.radius)
         m = minimize(prob, x, inner, tally.budget(s.maxiter), s.history, precondition=s.precondition,
-                     method=s.method)
+                     method=s.method, memory=tally.hessian_memory)
         tally.count(m)
         x = m.x
         p = prob.profile(x)

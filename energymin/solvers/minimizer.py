@@ -31,20 +31,27 @@ Hessian products; measured against L-BFGS it was slower on every bench
 problem (docs/accuracy.md), so L-BFGS stays the default.
 """
 
+from dataclasses import replace
+
 import numpy
 from autograd import value_and_grad
 from scipy.optimize import minimize as _scipy_minimize
 
+from energymin.solvers.hessian import MAX_DENSE
+from energymin.solvers.newton import POLISH_FROM, newton
 from energymin.solvers.precondition import Preconditioner
 from energymin.solvers.result import IterationLog, Minimum
 from energymin.solvers.stopping import conclude, scaled_gradient
 from energymin.solvers.threads import single_threaded_blas
 from energymin.solvers.trust_krylov import trust_krylov
 
-__all__ = ["minimize", "check_gradient", "METHODS"]
+__all__ = ["minimize", "check_gradient", "METHODS", "PRECONDITIONERS"]
 
-#: The minimisers: ``"lbfgs"`` (default) and ``"trust-krylov"``.
-METHODS = ("lbfgs", "trust-krylov")
+#: The minimisers: ``"lbfgs"`` (default), ``"trust-krylov"``, ``"newton"``
+#: and ``"lbfgs-newton"`` (L-BFGS, then a Newton polish).
+METHODS = ("lbfgs", "trust-krylov", "newton", "lbfgs-newton")
+#: The changes of variables of the L-BFGS minimiser.
+PRECONDITIONERS = ("gauss-newton", "hessian", "diagonal")
 
 
 class _Objective:
@@ -100,7 +107,7 @@ class _Objective:
 
 
 def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
-             precondition="gauss-newton", method="lbfgs"):
+             precondition="gauss-newton", method="lbfgs", memory=None):
     """Minimise ``problem.energy`` from ``x0`` with preconditioned L-BFGS.
 
     Parameters
@@ -116,12 +123,24 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         Number of L-BFGS correction pairs kept (scipy's ``maxcor``).
     max_restarts : int
         Fresh-history restarts after a line-search failure.
-    precondition : {"gauss-newton", "diagonal"}
+    precondition : {"gauss-newton", "hessian", "diagonal"}
         The change of variables (:class:`~energymin.solvers.precondition.Preconditioner`);
-        Gauss-Newton falls back to diagonal where it is unavailable.
-    method : {"lbfgs", "trust-krylov"}
-        L-BFGS-B, or the trust-region Newton-Krylov method with autograd
-        Hessian-vector products (``history`` and ``max_restarts`` then unused).
+        Gauss-Newton falls back to diagonal where it is unavailable, the
+        Hessian to Gauss-Newton.
+    method : {"lbfgs", "trust-krylov", "newton", "lbfgs-newton"}
+        L-BFGS-B; the trust-region Newton-Krylov method with autograd
+        Hessian-vector products (``history`` and ``max_restarts`` then
+        unused); modified Newton with the batched finite-difference Hessian
+        (:func:`energymin.solvers.newton.newton`); or L-BFGS to a scaled
+        gradient of :data:`~energymin.solvers.newton.POLISH_FROM` (or
+        ``gtol`` if looser) and Newton from there.  Beyond
+        :data:`~energymin.solvers.hessian.MAX_DENSE` unknowns the two Newton
+        methods are L-BFGS (the message says so).
+    memory : HessianMemory or None
+        A modified-Hessian factor carried between the minimisations of one
+        solve (:class:`energymin.solvers.newton.HessianMemory`): Newton
+        starts from it and ``precondition="hessian"`` uses it, on the same
+        node distribution; a line-search restart takes a fresh one.
 
     Returns
     -------
@@ -131,8 +150,30 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
     """
     if method == "trust-krylov":
         return trust_krylov(problem, x0, gtol, maxiter, precondition)
-    if method != "lbfgs":
+    if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+    if precondition not in PRECONDITIONERS:
+        raise ValueError(f"unknown precondition {precondition!r}; known: {', '.join(PRECONDITIONERS)}")
+    x0 = numpy.asarray(x0, float)
+    if method == "lbfgs" or not problem.admissible(x0):
+        return _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+    if x0.size > MAX_DENSE:
+        m = _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+        return replace(m, message=f"{m.message} (method {method!r} is L-BFGS beyond MAX_DENSE = {MAX_DENSE} unknowns)")
+    if method == "newton":
+        return newton(problem, x0, gtol, maxiter, memory=memory)
+    first = _lbfgs(problem, x0, max(gtol, POLISH_FROM), maxiter, history, max_restarts, precondition, memory)
+    if first.scaled_gradient <= gtol or first.iterations >= maxiter:
+        return first
+    polished = newton(problem, first.x, gtol, maxiter - first.iterations,
+                      log=(list(first.log.energy), list(first.log.scaled_gradient)),
+                      counts=(first.iterations, first.evaluations), memory=memory)
+    return replace(polished, restarts=first.restarts, hessians=first.hessians + polished.hessians,
+                   message=f"{polished.message} (after L-BFGS to {max(gtol, POLISH_FROM):g}: {first.message})")
+
+
+def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory=None):
+    """Preconditioned L-BFGS-B with restarts (:func:`minimize`'s ``method="lbfgs"``)."""
     x = numpy.asarray(x0, float).copy()
     if not problem.admissible(x):
         value, grad = value_and_grad(problem.energy)(x)
@@ -140,13 +181,24 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
                        evaluations=1, restarts=0,
                        message="not converged: the starting profile crosses the axis (r < 0 off the pole)",
                        status="inadmissible start", log=IterationLog())
-    nit = nfev = restarts = 0
+    nit = nfev = restarts = hessians = 0
     message = ""
     sg = numpy.inf
     energies, measures = [], []  # the iteration log
     while True:
         diagonal = problem.hessian_diagonal(x)
-        precond = Preconditioner(problem, x, precondition)
+        if restarts and memory is not None:
+            memory.forget()  # a line search failed: refresh a kept Hessian
+        if precondition == "hessian" and not restarts and x.size <= MAX_DENSE and (
+                memory is None or memory.get(problem.dt) is None):
+            # a Hessian costs 14 to 130 gradients: none for a start that has converged
+            value, grad = value_and_grad(problem.energy)(x)
+            nfev += 1
+            if scaled_gradient(problem, x, grad, diagonal) <= gtol:
+                message = "already converged at the start"
+                break
+        precond = Preconditioner(problem, x, precondition, memory)
+        hessians += precond.hessians
         objective = _Objective(problem, precond)
 
         def check(intermediate_result):
@@ -201,7 +253,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
             break
         restarts += 1
     return conclude(problem, x, value, grad, gtol, iterations=nit, evaluations=nfev, why=f"scipy: {message}",
-                    log=(energies, measures), spent=nit >= maxiter, restarts=restarts)
+                    log=(energies, measures), spent=nit >= maxiter, restarts=restarts, hessians=hessians)
 
 
 def check_gradient(problem, x, step=1e-6, rtol=1e-5):

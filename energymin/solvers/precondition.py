@@ -18,16 +18,24 @@ x = x0 + L^-T y, where the Hessian is close to the identity.  Where no term
 has an estimate, or the factorisation fails, the Hessian diagonal estimate
 (:meth:`~energymin.solvers.problem.Problem.hessian_diagonal`) is used
 instead.
+
+``kind="hessian"`` uses the problem's own Hessian instead
+(:func:`energymin.solvers.hessian.hessian`, central differences of the
+exact gradient), made positive definite by adding a multiple of the
+Hessian diagonal estimate (:func:`energymin.solvers.hessian.modified_cholesky`);
+the minimiser refreshes it, like the Gauss-Newton estimate, at each
+restart and each stage.
 """
 
 import numpy
 from scipy.linalg import cho_factor, solve_triangular
 
+# MAX_DENSE: the largest number of unknowns for a dense Hessian or
+# factorisation (O(n^3)); beyond it the diagonal estimate is used.
+from energymin.solvers.hessian import MAX_DENSE, hessian, modified_cholesky
+
 __all__ = ["gauss_newton", "Preconditioner", "MAX_DENSE"]
 
-#: Largest number of unknowns for the dense factorisation (O(n^3)); beyond
-#: it the diagonal estimate is used.
-MAX_DENSE = 1200
 
 def gauss_newton(problem, x):
     """The sum of the terms' Gauss-Newton Hessian estimates at x, or None.
@@ -65,14 +73,38 @@ class Preconditioner:
     ----------
     problem : Problem
     x0 : (n,) float
-    kind : {"gauss-newton", "diagonal"}
+    kind : {"gauss-newton", "hessian", "diagonal"}
+        "hessian" falls back to "gauss-newton" beyond :data:`MAX_DENSE`
+        unknowns or where the Hessian is not finite.
+    memory : HessianMemory or None
+        With "hessian": a factor kept from an earlier minimisation on the same
+        node distribution is used instead of a new Hessian, and a new one is
+        kept there (:class:`energymin.solvers.newton.HessianMemory`).
+
+    Attributes
+    ----------
+    kind : str
+        The change of variables in use ("gauss-newton", "hessian" or "diagonal").
+    hessians : int
+        Finite-difference Hessians taken (0 or 1).
     """
 
-    def __init__(self, problem, x0, kind="gauss-newton"):
+    def __init__(self, problem, x0, kind="gauss-newton", memory=None):
         self.x0 = numpy.asarray(x0, float).copy()
         self.kind = "diagonal"
         self._chol = None
-        if kind == "gauss-newton":
+        self.hessians = 0
+        if kind == "hessian" and self.x0.size <= MAX_DENSE:
+            L = None if memory is None else memory.get(problem.dt)
+            if L is None:
+                self.hessians = 1
+                L, _ = modified_cholesky(hessian(problem, self.x0), problem.hessian_diagonal(self.x0))
+                if L is not None and memory is not None:
+                    memory.put(problem.dt, L)
+            if L is not None:
+                self._chol = L / numpy.sqrt(problem.kappa)  # of the Hessian of E / kappa
+                self.kind = "hessian"
+        if kind in ("gauss-newton", "hessian") and self._chol is None:
             M = gauss_newton(problem, self.x0)
             if M is not None:
                 M = M / problem.kappa

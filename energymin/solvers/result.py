@@ -71,6 +71,10 @@ class Minimum:
     hessian_products : int
         Hessian-vector products (trust-krylov only; each costs about three
         gradients).
+    hessians : int
+        Dense finite-difference Hessians (:func:`energymin.solvers.hessian.hessian`,
+        one batched trace of 2 n gradients each) taken by Newton steps or a
+        Hessian preconditioner.
     """
 
     x: numpy.ndarray
@@ -84,3 +88,4 @@ class Minimum:
     status: str
     log: IterationLog
     hessian_products: int = 0
+    hessians: int = 0

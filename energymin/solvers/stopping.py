@@ -72,7 +72,7 @@ def verdict(measure, gtol, energy):
 
 
 def conclude(problem, x, energy, grad, gtol, *, iterations, evaluations, why, log, spent, restarts=0,
-             hessian_products=0):
+             hessian_products=0, hessians=0):
     """The :class:`~energymin.solvers.result.Minimum` at the end of a run, judged by the scaled gradient.
 
     Parameters
@@ -95,7 +95,7 @@ def conclude(problem, x, energy, grad, gtol, *, iterations, evaluations, why, lo
     spent : bool
         The iteration budget ran out: the status of a run that did not
         converge is then ``"maxiter"``, otherwise ``"stalled"``.
-    restarts, hessian_products : int
+    restarts, hessian_products, hessians : int
     """
     measure = scaled_gradient(problem, x, grad)
     converged, words = verdict(measure, gtol, energy)
@@ -113,4 +113,5 @@ def conclude(problem, x, energy, grad, gtol, *, iterations, evaluations, why, lo
         status=status,
         log=IterationLog(numpy.asarray(energies, float), numpy.asarray(measures, float)),
         hessian_products=int(hessian_products),
+        hessians=int(hessians),
     )

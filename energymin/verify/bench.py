@@ -223,6 +223,7 @@ def run_bench(
                 "cpu_median_s": float(statistics.median(cpu)),
                 "iterations": int(eq.iterations),
                 "evaluations": int(eq.evaluations),
+                "hessians": int(getattr(eq, "hessians", 0)),
                 "converged": all(e.converged for e in eqs),
                 "scaled_gradient": float(eq.scaled_gradient),
                 "message": eq.message,

@@ -1,0 +1,182 @@
+"""Newton's method with the batched finite-difference Hessian and a backtracking line search.
+
+Each iteration takes the Hessian of :func:`energymin.solvers.hessian.hessian`
+(one batched trace of 2 n gradients), makes it positive definite by
+:func:`~energymin.solvers.hessian.modified_cholesky` (H + tau D, D the
+bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  The step
+length is backtracked from 1 by halving until the point is admissible
+(:meth:`~energymin.solvers.problem.Problem.admissible`), its energy finite,
+and the Armijo condition E(x + a p) <= E(x) + c1 a g.p holds.  Close to the
+minimum the decrease of a Newton step falls below the rounding of the
+energy (a tether's is ~1e5 pN nm): a full step whose predicted decrease
+-g.p / 2 is below :data:`ROUNDING` |E| is accepted when it is admissible and
+lowers the convergence measure instead.
+
+A factor is reused while it serves (:class:`HessianMemory`): each
+iteration first tries the full step of the last factor, kept if it passes
+the Armijo test and shrinks the convergence measure by at least
+:data:`REUSE_GAIN`; otherwise a fresh Hessian is taken where that step led
+(or where it started).  A step costs a gradient, a Hessian 14 to 130 of them
+at 100 to 400 nodes (docs/accuracy.md), so a stale factor that still
+converges fast is the cheaper one.  The memory outlives a call: the outer
+loops of a solve (pole multiplier, edge radius, linker fixed point, ring)
+change the problem little between their minimisations, and each new
+minimisation starts with the last factor of the same node distribution.
+
+It stops by the rule of the L-BFGS minimiser
+(:func:`energymin.solvers.stopping.scaled_gradient` <= gtol, judged by
+:func:`~energymin.solvers.stopping.conclude`) and returns a
+:class:`~energymin.solvers.result.Minimum` with its iteration log and the
+number of Hessians.  :func:`energymin.solvers.minimizer.minimize` calls it
+for ``method="newton"`` (from the start) and ``method="lbfgs-newton"``
+(L-BFGS to :data:`POLISH_FROM`, then Newton).
+"""
+
+import numpy
+from autograd import value_and_grad
+from scipy.linalg import cho_solve
+
+from energymin.solvers.hessian import hessian, modified_cholesky
+from energymin.solvers.stopping import conclude, scaled_gradient
+from energymin.solvers.threads import single_threaded_blas
+
+__all__ = ["newton", "HessianMemory", "POLISH_FROM", "ROUNDING", "ARMIJO", "MAX_HALVINGS", "REUSE_GAIN"]
+
+#: The scaled gradient at which ``method="lbfgs-newton"`` hands over from
+#: L-BFGS to Newton (or the solve's own gtol if looser).
+POLISH_FROM = 1e-2
+#: Predicted decrease, relative to |E|, below which the energy cannot tell
+#: a better point from a worse one.
+ROUNDING = 1e-12
+#: The Armijo constant c1.
+ARMIJO = 1e-4
+#: Step halvings tried before the line search gives up.
+MAX_HALVINGS = 40
+#: A stale factor's step is kept if it divides the convergence measure by at least this.
+REUSE_GAIN = 4.0
+
+
+class HessianMemory:
+    """The last modified-Hessian factor, kept for the node distribution it was taken on.
+
+    Carried by :class:`energymin.solvers.mechanics.Tally` over the
+    minimisations of one solve; any factor of another distribution (a new
+    stage) is not offered.
+    """
+
+    def __init__(self):
+        self._dt = None
+        self._factor = None
+
+    def get(self, dt):
+        """The (n, n) lower Cholesky factor kept for ``dt``, or None."""
+        if self._dt is not None and self._dt.shape == numpy.shape(dt) and numpy.array_equal(self._dt, dt):
+            return self._factor
+        return None
+
+    def put(self, dt, factor):
+        """Keep ``factor`` (L, with L L^T the modified Hessian) for distribution ``dt``."""
+        self._dt = numpy.array(dt, float, copy=True)
+        self._factor = factor
+
+    def forget(self):
+        self._dt = self._factor = None
+
+
+def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
+    """Minimise ``problem.energy`` by modified Newton steps from ``x0``.
+
+    Parameters
+    ----------
+    problem : Problem
+    x0 : (n,) float
+        Starting segment angles, rad (admissible).
+    gtol : float
+        Tolerance on :func:`~energymin.solvers.stopping.scaled_gradient`.
+    maxiter : int
+        Newton iterations allowed.
+    log : (list, list) or None
+        Energies and measures of iterations before this run (a polish
+        continues L-BFGS's log); extended in place.
+    counts : (int, int)
+        Iterations and evaluations spent before this run, added to the result's.
+    memory : HessianMemory or None
+        A factor to start from and to leave for the next call (default: a
+        fresh memory for this call only).
+
+    Returns
+    -------
+    Minimum
+        ``hessians`` counts the Hessians taken (at most one per iteration).
+    """
+    vg = value_and_grad(problem.energy)
+    memory = memory if memory is not None else HessianMemory()
+    energies, measures = log if log is not None else ([], [])
+    x = numpy.asarray(x0, float).copy()
+    value, grad = vg(x)
+    nfev = 1
+    nit = nhess = 0
+    why = "newton: converged"
+    measure = scaled_gradient(problem, x, grad)
+
+    def record(point, v, g):
+        nonlocal x, value, grad, nit, measure
+        x, value, grad = point, v, g
+        nit += 1
+        measure = scaled_gradient(problem, x, grad)
+        energies.append(float(value))
+        measures.append(measure)
+
+    with single_threaded_blas():
+        while measure > gtol:
+            if nit >= maxiter:
+                why = "newton: iteration budget spent"
+                break
+            stale = memory.get(problem.dt)
+            if stale is not None:
+                # the full step of the last factor: kept if it converges fast
+                trial = x - cho_solve((stale, True), grad, check_finite=False)
+                if problem.admissible(trial):
+                    v, g = vg(trial)
+                    nfev += 1
+                    if numpy.isfinite(v) and numpy.all(numpy.isfinite(g)):
+                        m_trial = scaled_gradient(problem, trial, g)
+                        slope = float(grad @ (trial - x))
+                        rounding = -0.5 * slope <= ROUNDING * abs(value)
+                        if slope < 0 and (v <= value + ARMIJO * slope or (rounding and m_trial < measure)):
+                            fast = m_trial * REUSE_GAIN <= measure
+                            record(trial, v, g)
+                            if fast or measure <= gtol:
+                                continue
+                            if nit >= maxiter:
+                                continue
+                memory.forget()
+            L, _ = modified_cholesky(hessian(problem, x), problem.hessian_diagonal(x))
+            nhess += 1
+            if L is None:
+                why = "newton: the Hessian is not finite"
+                break
+            memory.put(problem.dt, L)
+            p = -cho_solve((L, True), grad, check_finite=False)
+            slope = float(grad @ p)
+            step, accepted = 1.0, None
+            rounding = -0.5 * slope <= ROUNDING * abs(value)
+            for _ in range(MAX_HALVINGS):
+                trial = x + step * p
+                if problem.admissible(trial):
+                    v, g = vg(trial)
+                    nfev += 1
+                    if numpy.isfinite(v) and numpy.all(numpy.isfinite(g)):
+                        if v <= value + ARMIJO * step * slope:
+                            accepted = (trial, v, g)
+                            break
+                        if rounding and scaled_gradient(problem, trial, g) < measure:
+                            accepted = (trial, v, g)
+                            break
+                step *= 0.5
+            if accepted is None:
+                why = "newton: the line search found no lower admissible point"
+                break
+            record(*accepted)
+    return conclude(problem, x, value, grad, gtol, iterations=counts[0] + nit, evaluations=counts[1] + nfev,
+                    why=why, log=(energies, measures), spent=nit >= maxiter and measure > gtol, hessians=nhess)
