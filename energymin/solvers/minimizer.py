@@ -28,7 +28,18 @@ reverse-over-reverse product, about three gradients' cost), in the same
 preconditioned unknowns and with the same convergence test.  It takes 10 to
 20 Newton iterations where L-BFGS takes 100 to 250, but each needs 5 to 10
 Hessian products; measured against L-BFGS it was slower on every bench
-problem (docs/accuracy.md), so L-BFGS stays the default.
+problem (docs/accuracy.md).
+
+``method="newton"`` and ``method="lbfgs-newton"`` (:mod:`energymin.solvers.newton`)
+and ``precondition="hessian"`` use the dense Hessian of
+:func:`energymin.solvers.hessian.hessian` instead: central differences of
+the exact gradient, 2 n copies in one batched trace, at the cost of 14 to
+130 gradients at 100 to 400 nodes.  Newton needs 4 to 30 iterations and
+(with its factor reused while it serves) fewer Hessians; it wins on the
+tether and the bleb and at the tight tolerance 1e-8, where L-BFGS is limited
+by the rounding of the energy, and loses where L-BFGS needs a handful of
+iterations at 400 nodes and more, so L-BFGS stays the default
+(docs/accuracy.md, "Second-order: the batched Hessian").
 """
 
 from dataclasses import replace
@@ -148,6 +159,15 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         With its :class:`~energymin.solvers.result.IterationLog` (one row per
         iteration, over the restarts).
     """
+    # BLAS single-threaded for the whole minimisation, the preconditioner's
+    # factorisation included: an 800 x 800 cho_factor took 1.07 s with
+    # OpenBLAS's threads on the two busy cores and 0.016 s with one
+    # (energymin.solvers.threads).
+    with single_threaded_blas():
+        return _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, method, memory)
+
+
+def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, method, memory):
     if method == "trust-krylov":
         return trust_krylov(problem, x0, gtol, maxiter, precondition)
     if method not in METHODS:
