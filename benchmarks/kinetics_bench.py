@@ -1,6 +1,6 @@
 """Benchmark the quasi-static kinetics on the seed's Fig. 4 WT scene.
 
-    python benchmarks/kinetics_bench.py [--repeats 3] [--cold-every 4]
+    python benchmarks/kinetics_bench.py [--repeats 3] [--cold-every 4] [--method M] [--precondition P]
 
 For examples/wt_bud/wt_bud.toml (WT PS kinetics, zeta = 0.1, k_lin = 0.05
 pN/nm, 16 min in 20 s steps, 100 nodes) and the same scene at the default
@@ -8,7 +8,9 @@ linker density, prints a markdown table: median wall time over repeats,
 total and per-step L-BFGS iterations, and warm versus cold starts.  A cold
 start re-solves the fields of every ``cold-every``-th step from a flat
 patch (the full coarse-to-fine solve); a warm start is what the time loop
-does (the previous shape and node distribution).
+does (the previous shape and node distribution).  ``--method`` and
+``--precondition`` set ``solver.method`` and ``solver.precondition`` of
+both scenes (default: the scene's own).
 """
 
 import argparse
@@ -77,8 +79,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--cold-every", type=int, default=4)
+    ap.add_argument("--method", help="solver.method of the runs (lbfgs, newton, lbfgs-newton, trust-krylov)")
+    ap.add_argument("--precondition", help="solver.precondition of the runs (gauss-newton, hessian, diagonal)")
     args = ap.parse_args(argv)
     base = load_scene(SCENE)
+    solver = {f"solver.{k}": v for k, v in (("method", args.method), ("precondition", args.precondition)) if v}
+    if solver:
+        base = with_changes(base, solver)
+        print(f"solver settings: {solver}", file=sys.stderr)
     cases = [
         ("density 1e-5 /nm^2 (the example)", base),
         ("default density 4e-4 /nm^2", with_changes(base, {"linkers.density": 4e-4})),

@@ -225,3 +225,18 @@ def test_newton_tether_force():
         assert eq.hessians > 0
         assert eq.pole_force == pytest.approx(f0, rel=1e-2)
         assert eq.pole_force == pytest.approx(ref.pole_force, rel=1e-4)
+
+
+def test_warm_start_carries_the_hessian_factor():
+    """A warm start with the last solve's factor (``solve(..., memory=...)``)
+    on the same nodes takes no new Hessian for a small change of the load,
+    and finds the equilibrium a fresh solve finds."""
+    sc = with_changes(small_force(NODES), {"solver.method": "newton", "mesh.distribution": "uniform"})
+    eq = solve(sc)
+    assert eq.converged and eq.hessians > 0 and eq.hessian_memory is not None
+    moved = with_changes(sc, {"force.value": 1.02 * SMALL_FORCE})
+    warm = solve(moved, x0=eq.x, dt0=eq.problem.dt, adapt=False, memory=eq.hessian_memory)
+    cold = solve(moved, x0=eq.x, dt0=eq.problem.dt, adapt=False)
+    assert warm.converged and cold.converged
+    assert warm.hessians == 0 < cold.hessians
+    assert warm.pole_height == pytest.approx(cold.pole_height, rel=1e-6)

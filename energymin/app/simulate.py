@@ -173,10 +173,11 @@ def _edge_radius(eq):
     return getattr(eq.problem, "edge_radius", None)
 
 
-def _equilibrate(scene, state, phi, ps, x0=None, dt0=None, edge_radius=None):
+def _equilibrate(scene, state, phi, ps, x0=None, dt0=None, edge_radius=None, memory=None):
     """The equilibrium at the fields ``phi``, ``ps``; warm-started from ``x0``, ``dt0``
     (and, under the paper edge, the edge radius that start was clamped at:
-    ``edge_radius``, default the state's)."""
+    ``edge_radius``, default the state's; and the warm start's Hessian factor
+    ``memory``, which second-order solver settings reuse on the same nodes)."""
     if edge_radius is None and x0 is not None:
         edge_radius = state.edge_radius
     return solve(
@@ -188,6 +189,7 @@ def _equilibrate(scene, state, phi, ps, x0=None, dt0=None, edge_radius=None):
         multiplier=state.multiplier if scene.pole is not None else None,
         edge_radius=edge_radius,
         adapt=x0 is None,
+        memory=memory,
     )
 
 
@@ -361,11 +363,12 @@ def _solve_step(scene, state, warm, phi, ps):
     ``solver.gtol`` from where it stopped.
     """
     tight = _step_scene(scene, state, warm, phi, ps)
-    trial = _equilibrate(tight, state, phi, ps, x0=warm.x, dt0=warm.problem.dt, edge_radius=_edge_radius(warm))
+    trial = _equilibrate(tight, state, phi, ps, x0=warm.x, dt0=warm.problem.dt, edge_radius=_edge_radius(warm),
+                         memory=warm.hessian_memory)
     if (not trial.converged and tight.solver.gtol < scene.solver.gtol
             and trial.scaled_gradient <= scene.solver.gtol):
         again = _equilibrate(scene, state, phi, ps, x0=trial.x, dt0=trial.problem.dt,
-                             edge_radius=_edge_radius(trial))
+                             edge_radius=_edge_radius(trial), memory=trial.hessian_memory)
         trial = replace(again, iterations=again.iterations + trial.iterations,
                         evaluations=again.evaluations + trial.evaluations)
     return trial

@@ -100,6 +100,9 @@ class Equilibrium:
     hessians : int
         Dense finite-difference Hessians (``solver.method = "newton"`` or
         ``"lbfgs-newton"``, ``solver.precondition = "hessian"``).
+    hessian_memory : HessianMemory or None
+        The last modified-Hessian factor of the solve, for a warm start's
+        ``solve(..., memory=...)`` (:class:`energymin.solvers.newton.HessianMemory`).
     crosses_itself : bool
         Two non-adjacent segments of the profile cross or touch (the
         membrane overlaps itself: not an embedded surface).
@@ -126,6 +129,7 @@ class Equilibrium:
     message: str = ""
     edge_iterations: object = None
     hessians: int = 0
+    hessian_memory: object = field(default=None, repr=False, compare=False)
 
     @property
     def nodes(self):
@@ -265,7 +269,7 @@ def stage_nodes(segments, from_flat=True, adaptive=True):
 
 
 def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multiplier=None, adapt=True,
-          edge_radius=None):
+          edge_radius=None, memory=None):
     """Mechanical equilibrium of a static scene.
 
     Parameters
@@ -289,6 +293,11 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         With ``membrane.edge = "paper"``, the edge radius the root find for
         the clamped patch starts from (a warm start's, nm); default: the
         radius the fixed-area profile of the start has.
+    memory : HessianMemory, optional
+        A modified-Hessian factor to start from (a warm start's,
+        :attr:`Equilibrium.hessian_memory`): used by ``solver.method =
+        "newton"`` / ``"lbfgs-newton"`` and ``solver.precondition =
+        "hessian"`` while the node distribution is the one it was taken on.
     progress : callable, optional
         Called with a short message after each stage.
 
@@ -312,7 +321,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         multiplier = 0.0
         if scene.pole is not None:
             multiplier = float(closed_forms.tether_force(scene.membrane.kappa, scene.membrane.tension))
-    tally = Tally()
+    tally = Tally(hessian_memory=memory) if memory is not None else Tally()
     if scene.membrane.edge == "paper":
         if edge_radius is None:
             edge_radius = edge_radius_of(x, dt, scene.membrane.area)
@@ -499,6 +508,7 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
         message=message,
         hessian_products=tally.hessian_products,
         hessians=tally.hessians,
+        hessian_memory=tally.hessian_memory,
         crosses_itself=crosses,
         edge_iterations=tally.edge_iterations if tally.edge is not None else None,
     )
