@@ -208,7 +208,7 @@ class Solver:
         ``"lbfgs"`` (default), ``"trust-krylov"`` (trust-region Newton with
         autograd Hessian-vector products; measured slower, docs/accuracy.md),
         ``"newton"`` (modified Newton with the batched finite-difference
-        Hessian) or ``"lbfgs-newton"`` (L-BFGS to a scaled gradient of 1e-3,
+        Hessian) or ``"lbfgs-newton"`` (L-BFGS to a scaled gradient of 1e-2,
         then Newton).
     precondition : str
         ``"gauss-newton"`` (default), ``"hessian"`` (the finite-difference

@@ -33,12 +33,14 @@ problem (docs/accuracy.md).
 ``method="newton"`` and ``method="lbfgs-newton"`` (:mod:`energymin.solvers.newton`)
 and ``precondition="hessian"`` use the dense Hessian of
 :func:`energymin.solvers.hessian.hessian` instead: central differences of
-the exact gradient, 2 n copies in one batched trace, at the cost of 14 to
-130 gradients at 100 to 400 nodes.  Newton needs 4 to 30 iterations and
-(with its factor reused while it serves) fewer Hessians; it wins on the
-tether and the bleb and at the tight tolerance 1e-8, where L-BFGS is limited
-by the rounding of the energy, and loses where L-BFGS needs a handful of
-iterations at 400 nodes and more, so L-BFGS stays the default
+the exact gradient, 2 n copies in one batched trace, at the cost of 7 to
+12 gradients at 100 nodes and 120 at 400.  Newton needs 4 to 70
+iterations over a solve's stages and loops, and (its factor reused while it
+serves) fewer Hessians; it wins at 100 nodes (the tether 5.5 times, the
+bleb 1.6 times) and at the tight tolerance 1e-8, which L-BFGS does not
+reach on the 100-node tether; the Hessian preconditioner wins on the
+tether at 400 and 800 nodes.  Both lose 2.5 to 13 times on the other bench
+problems at 400 nodes and more, so L-BFGS stays the default
 (docs/accuracy.md, "Second-order: the batched Hessian").
 """
 
@@ -211,7 +213,7 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
             memory.forget()  # a line search failed: refresh a kept Hessian
         if precondition == "hessian" and not restarts and x.size <= MAX_DENSE and (
                 memory is None or memory.get(problem.dt) is None):
-            # a Hessian costs 14 to 130 gradients: none for a start that has converged
+            # a Hessian costs 7 to 500 gradients (100 to 800 nodes): none for a converged start
             value, grad = value_and_grad(problem.energy)(x)
             nfev += 1
             if scaled_gradient(problem, x, grad, diagonal) <= gtol:
