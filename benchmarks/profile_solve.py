@@ -2,6 +2,7 @@
 
     python benchmarks/profile_solve.py [--nodes 100] [--problems tether,bleb,bud,small_force]
     python benchmarks/profile_solve.py --hessian 100,200,400,800 [--problems tether,bud]
+    python benchmarks/profile_solve.py --steps 40 [--problems tether,bleb,bud,small_force]
 
 For each bench problem: the wall time of a fresh solve (median of 5), its
 energy-and-gradient evaluations, the time of one evaluation (value_and_grad)
@@ -17,7 +18,10 @@ With ``--hessian N,..``: the cost of one finite-difference Hessian
 (:func:`energymin.solvers.hessian.hessian`, one batched trace of 2n
 gradients) at the solution of each problem at each node count, against one
 value_and_grad there (medians of repeated calls), and of autograd's exact
-Hessian (reverse over reverse) up to 200 nodes.
+Hessian (reverse over reverse) up to 200 nodes.  With ``--steps N``: the
+largest error of the finite-difference Hessian, relative to the largest
+entry of autograd's exact one, against its step, at each problem's N-node
+solution (the choice of :data:`energymin.solvers.hessian.STEP`).
 """
 
 import argparse
@@ -114,12 +118,33 @@ def hessian_cost(name, nodes, repeats=7):
             "exact_ms": None if t_exact is None else 1e3 * t_exact}
 
 
+def step_errors(name, nodes, steps=(1e-3, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7)):
+    """max |H_fd(step) - H_exact| / max |H_exact| at the problem's solution, per step."""
+    import autograd  # lazy: only this mode uses them
+    import numpy
+    from energymin.solvers.hessian import hessian
+
+    eq = solve(PROBLEMS[name].scene(nodes))
+    exact = numpy.asarray(autograd.hessian(eq.problem.energy)(eq.x))
+    scale = numpy.max(numpy.abs(exact))
+    return {h: float(numpy.max(numpy.abs(hessian(eq.problem, eq.x, h) - exact)) / scale) for h in steps}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--nodes", type=int, default=100)
     ap.add_argument("--problems", default="tether,bleb,bud,small_force")
     ap.add_argument("--hessian", default="", help="node counts: time the finite-difference Hessian instead")
+    ap.add_argument("--steps", type=int, default=0, help="nodes: error of the finite-difference Hessian by step")
     args = ap.parse_args(argv)
+    if args.steps:
+        for i, p in enumerate(args.problems.split(",")):
+            errors = step_errors(p, args.steps)
+            if i == 0:
+                print("| problem | nodes | " + " | ".join(f"step {h:g}" for h in errors) + " |")
+                print("|---|---:|" + "---:|" * len(errors))
+            print(f"| {p} | {args.steps} | " + " | ".join(f"{e:.1e}" for e in errors.values()) + " |", flush=True)
+        return
     if args.hessian:
         print("| problem | nodes | value_and_grad (ms) | batched FD Hessian (ms) | Hessian / value_and_grad | "
               "exact autograd Hessian (ms) |")
