@@ -2,7 +2,7 @@
 
     python benchmarks/profile_solve.py [--nodes 100] [--problems tether,bleb,bud,small_force]
     python benchmarks/profile_solve.py --hessian 100,200,400,800 [--problems tether,bud]
-    python benchmarks/profile_solve.py --steps 40 [--problems tether,bleb,bud,small_force]
+    python benchmarks/profile_solve.py --steps 40 [--problems tether,bleb,bud,small_force] [--scheme forward]
 
 For each bench problem: the wall time of a fresh solve (median of 5), its
 energy-and-gradient evaluations, the time of one evaluation (value_and_grad)
@@ -110,24 +110,27 @@ def hessian_cost(name, nodes, repeats=7):
     vg = value_and_grad(prob.energy)
     t_vg = _median_time(lambda: vg(x), 50)
     t_h = _median_time(lambda: hessian(prob, x), repeats)
+    t_f = _median_time(lambda: hessian(prob, x, scheme="forward"), repeats)
     t_exact = None
     if x.size <= 200:
         exact = autograd.hessian(prob.energy)
         t_exact = _median_time(lambda: exact(x), 3)
-    return {"problem": name, "nodes": nodes, "vg_ms": 1e3 * t_vg, "hessian_ms": 1e3 * t_h,
+    return {"problem": name, "nodes": nodes, "vg_ms": 1e3 * t_vg, "hessian_ms": 1e3 * t_h, "forward_ms": 1e3 * t_f,
             "exact_ms": None if t_exact is None else 1e3 * t_exact}
 
 
-def step_errors(name, nodes, steps=(1e-3, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7)):
+def step_errors(name, nodes, scheme="central"):
     """max |H_fd(step) - H_exact| / max |H_exact| at the problem's solution, per step."""
     import autograd  # lazy: only this mode uses them
     import numpy
     from energymin.solvers.hessian import hessian
 
+    steps = (1e-3, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7) if scheme == "central" else (1e-5, 1e-6, 1e-7, 3e-8, 1e-8, 1e-9)
     eq = solve(PROBLEMS[name].scene(nodes))
     exact = numpy.asarray(autograd.hessian(eq.problem.energy)(eq.x))
     scale = numpy.max(numpy.abs(exact))
-    return {h: float(numpy.max(numpy.abs(hessian(eq.problem, eq.x, h) - exact)) / scale) for h in steps}
+    return {h: float(numpy.max(numpy.abs(hessian(eq.problem, eq.x, h, scheme=scheme) - exact)) / scale)
+            for h in steps}
 
 
 def main(argv=None):
@@ -136,10 +139,11 @@ def main(argv=None):
     ap.add_argument("--problems", default="tether,bleb,bud,small_force")
     ap.add_argument("--hessian", default="", help="node counts: time the finite-difference Hessian instead")
     ap.add_argument("--steps", type=int, default=0, help="nodes: error of the finite-difference Hessian by step")
+    ap.add_argument("--scheme", default="central", choices=("central", "forward"), help="differences of --steps")
     args = ap.parse_args(argv)
     if args.steps:
         for i, p in enumerate(args.problems.split(",")):
-            errors = step_errors(p, args.steps)
+            errors = step_errors(p, args.steps, args.scheme)
             if i == 0:
                 print("| problem | nodes | " + " | ".join(f"step {h:g}" for h in errors) + " |")
                 print("|---|---:|" + "---:|" * len(errors))
@@ -147,14 +151,14 @@ def main(argv=None):
         return
     if args.hessian:
         print("| problem | nodes | value_and_grad (ms) | batched FD Hessian (ms) | Hessian / value_and_grad | "
-              "exact autograd Hessian (ms) |")
-        print("|---|---:|---:|---:|---:|---:|")
+              "forward-difference Hessian (ms) | exact autograd Hessian (ms) |")
+        print("|---|---:|---:|---:|---:|---:|---:|")
         for p in args.problems.split(","):
             for n in (int(v) for v in args.hessian.split(",")):
                 r = hessian_cost(p, n)
                 exact = "" if r["exact_ms"] is None else f"{r['exact_ms']:.0f}"
                 print(f"| {p} | {n} | {r['vg_ms']:.2f} | {r['hessian_ms']:.1f} | {r['hessian_ms'] / r['vg_ms']:.1f} | "
-                      f"{exact} |", flush=True)
+                      f"{r['forward_ms']:.1f} | {exact} |", flush=True)
         return
     rows = [profile_problem(p, args.nodes) for p in args.problems.split(",")]
     cats = ["autograd", "C builtins", "numpy", "scipy", "energymin", "other Python"]

@@ -121,12 +121,13 @@ def test_batched_profile_shapes():
     assert np.all(p.r[..., 0] == 0.0) and np.all(p.z[..., -1] == 0.0)
 
 
+@pytest.mark.parametrize("scheme", ["central", "forward"])
 @pytest.mark.parametrize("kind", KINDS)
-def test_hessian_matches_autograd_exact_hessian(kind):
+def test_hessian_matches_autograd_exact_hessian(kind, scheme):
     dt, x = dist(seed=1), smooth_angles(seed=1)
     prob = problem_of(kind, dt, x)
-    ok, err = check_hessian(prob, x, rtol=1e-6)
-    assert ok, f"{kind}: max relative error {err:.2e}"
+    ok, err = check_hessian(prob, x, rtol=1e-6, scheme=scheme)
+    assert ok, f"{kind}, {scheme}: max relative error {err:.2e}"
 
 
 @pytest.mark.parametrize("n", [20, 40])
@@ -184,6 +185,8 @@ def test_hessian_rejects_what_it_cannot_do():
         hessian(Problem(np.full(1300, 1 / 1300), AREA, prob.terms, KAPPA), np.zeros(1300))
     with pytest.raises(ValueError, match="step"):
         hessian(prob, smooth_angles(), step=0.0)
+    with pytest.raises(ValueError, match="scheme"):
+        hessian(prob, smooth_angles(), scheme="backward")
 
 
 def test_hessian_chunks_give_the_same_matrix(monkeypatch):
@@ -195,6 +198,9 @@ def test_hessian_chunks_give_the_same_matrix(monkeypatch):
     monkeypatch.setattr(module, "MAX_ELEMENTS", 7 * (N + 1))  # 7 rows a chunk: 9 chunks, the last short
     chunked = module.hessian(prob, x)
     assert np.max(np.abs(chunked - whole)) <= 1e-12 * np.max(np.abs(whole))
+    forward = module.hessian(prob, x, scheme="forward")  # 31 rows: 5 chunks of 7 and one short
+    monkeypatch.setattr(module, "MAX_ELEMENTS", 2_000_000)
+    assert np.array_equal(forward, module.hessian(prob, x, scheme="forward"))
 
 
 def test_modified_cholesky():

@@ -8,7 +8,8 @@ so what costs is the number of traced passes, not their width.
 
 :func:`hessian` therefore takes central differences of the *exact* autograd
 gradient, with all 2 n perturbed copies of the unknowns in one batched
-evaluation: the profile and the terms broadcast over a leading batch axis
+evaluation (or forward differences, n + 1 copies, half the cost, which the
+minimisers use): the profile and the terms broadcast over a leading batch axis
 (:mod:`energymin.physics.profile`), ``problem.energy`` of a (K, n) array is
 (K,), and one ``grad`` of the sum gives all K gradients in one trace.
 Column j is (g(x + h e_j) - g(x - h e_j)) / (2 h); the result is
@@ -35,7 +36,7 @@ from autograd import grad
 from autograd import hessian as _exact_hessian
 from scipy.linalg import cholesky, LinAlgError
 
-__all__ = ["hessian", "check_hessian", "modified_cholesky", "STEP", "MAX_ELEMENTS", "MAX_DENSE"]
+__all__ = ["hessian", "check_hessian", "modified_cholesky", "STEP", "FORWARD_STEP", "MAX_ELEMENTS", "MAX_DENSE"]
 
 #: Largest number of unknowns for a dense Hessian or its factorisation
 #: (O(n^2) memory, O(n^3) work); beyond it the preconditioner uses the
@@ -48,6 +49,12 @@ MAX_DENSE = 1200
 #: every kind of scene (tests/test_hessian.py) it was smallest near
 #: h = 1e-5 (docs/accuracy.md, "Second-order: the batched Hessian").
 STEP = 1e-5
+#: Forward-difference step, rad (``scheme="forward"``: n + 1 gradients
+#: instead of 2 n, half the cost, errors O(h) + O(eps / h): at most 6e-8 of
+#: the largest entry at the bench problems' 40-node solutions, measured with
+#: ``benchmarks/profile_solve.py --steps 40 --scheme forward``).  What the
+#: minimisers use: a Newton step or a preconditioner needs no more.
+FORWARD_STEP = 3e-8
 #: Largest number of entries of one array of the batched evaluation
 #: (2e6 float64: 16 MB per array of the trace).
 MAX_ELEMENTS = 2_000_000
@@ -58,8 +65,8 @@ def _batched_gradient(problem):
     return grad(lambda X: anp.sum(problem.energy(X)))
 
 
-def hessian(problem, x, step=STEP, symmetrise=True):
-    """The Hessian of ``problem.energy`` at ``x`` by central differences of its exact gradient.
+def hessian(problem, x, step=None, symmetrise=True, scheme="central"):
+    """The Hessian of ``problem.energy`` at ``x`` by finite differences of its exact gradient.
 
     Parameters
     ----------
@@ -69,11 +76,16 @@ def hessian(problem, x, step=STEP, symmetrise=True):
         :class:`~energymin.solvers.edge.ClampedProblem`).
     x : (n,) float
         Segment angles, rad.
-    step : float
-        Finite-difference step h, rad (> 0).
+    step : float or None
+        Finite-difference step h, rad (> 0); default :data:`STEP` for
+        central differences, :data:`FORWARD_STEP` for forward ones.
     symmetrise : bool
         Return (H + H^T) / 2 (default); False returns the differences as
         they are (row j the difference of the gradients in psi_j).
+    scheme : {"central", "forward"}
+        Central differences (2 n gradients, error O(h^2)) or forward
+        differences from the gradient at x (n + 1 gradients, half the cost,
+        error O(h)).
 
     Returns
     -------
@@ -93,18 +105,28 @@ def hessian(problem, x, step=STEP, symmetrise=True):
         raise ValueError(f"hessian: x must be one profile's angles, shape (n,) (got {x.shape})")
     if n > MAX_DENSE:
         raise ValueError(f"hessian: at most MAX_DENSE = {MAX_DENSE} unknowns for a dense Hessian (got {n})")
+    if scheme not in ("central", "forward"):
+        raise ValueError(f"hessian: scheme must be 'central' or 'forward' (got {scheme!r})")
+    if step is None:
+        step = STEP if scheme == "central" else FORWARD_STEP
     if not step > 0:
         raise ValueError(f"hessian: step must be > 0 (got {step!r})")
     shifts = step * numpy.eye(n)
-    X = numpy.concatenate([x + shifts, x - shifts])  # (2n, n): row j is x + h e_j, row n + j is x - h e_j
+    if scheme == "central":
+        X = numpy.concatenate([x + shifts, x - shifts])  # (2n, n): row j is x + h e_j, row n + j is x - h e_j
+    else:
+        X = numpy.concatenate([x[None, :], x + shifts])  # (n+1, n): x, then x + h e_j
     gradient = _batched_gradient(problem)
     rows = max(1, MAX_ELEMENTS // (n + 1))
-    G = numpy.concatenate([gradient(X[k:k + rows]) for k in range(0, 2 * n, rows)])
-    H = (G[:n] - G[n:]) / (2.0 * step)  # row j: d g / d psi_j
+    G = numpy.concatenate([gradient(X[k:k + rows]) for k in range(0, X.shape[0], rows)])
+    if scheme == "central":
+        H = (G[:n] - G[n:]) / (2.0 * step)  # row j: d g / d psi_j
+    else:
+        H = (G[1:] - G[0]) / step
     return 0.5 * (H + H.T) if symmetrise else H
 
 
-def check_hessian(problem, x, step=STEP, rtol=1e-6):
+def check_hessian(problem, x, step=None, rtol=1e-6, scheme="central"):
     """Compare :func:`hessian` with autograd's exact Hessian (reverse over reverse).
 
     Parameters
@@ -112,10 +134,12 @@ def check_hessian(problem, x, step=STEP, rtol=1e-6):
     problem : Problem
     x : (n,) float
         Where to check, rad.
-    step : float
-        Finite-difference step of :func:`hessian`, rad.
+    step : float or None
+        Finite-difference step of :func:`hessian`, rad (default: its own).
     rtol : float
         Allowed error relative to the largest exact entry.
+    scheme : {"central", "forward"}
+        The differences of :func:`hessian`.
 
     Returns
     -------
@@ -126,7 +150,7 @@ def check_hessian(problem, x, step=STEP, rtol=1e-6):
     """
     x = numpy.asarray(x, float)
     exact = numpy.asarray(_exact_hessian(problem.energy)(x))
-    fd = hessian(problem, x, step)
+    fd = hessian(problem, x, step, scheme=scheme)
     denom = max(float(numpy.max(numpy.abs(exact))), 1e-300)
     err = float(numpy.max(numpy.abs(fd - exact)) / denom)
     return bool(err <= rtol), err

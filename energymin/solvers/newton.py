@@ -1,7 +1,9 @@
 """Newton's method with the batched finite-difference Hessian and a backtracking line search.
 
 Each iteration takes the Hessian of :func:`energymin.solvers.hessian.hessian`
-(one batched trace of 2 n gradients), makes it positive definite by
+(forward differences of the exact gradient: one batched trace of n + 1
+gradients; half the cost of central ones, measured to halve Newton's time
+on the 400-node tether, bud and bleb with the same iterations), makes it positive definite by
 :func:`~energymin.solvers.hessian.modified_cholesky` (H + tau D, D the
 bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  The step
 length is backtracked from 1 by halving until the point is admissible
@@ -151,7 +153,7 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
                             if nit >= maxiter:
                                 continue
                 memory.forget()
-            L, _ = modified_cholesky(hessian(problem, x), problem.hessian_diagonal(x))
+            L, _ = modified_cholesky(hessian(problem, x, scheme="forward"), problem.hessian_diagonal(x))
             nhess += 1
             if L is None:
                 why = "newton: the Hessian is not finite"

@@ -98,7 +98,8 @@ class Preconditioner:
             L = None if memory is None else memory.get(problem.dt)
             if L is None:
                 self.hessians = 1
-                L, _ = modified_cholesky(hessian(problem, self.x0), problem.hessian_diagonal(self.x0))
+                L, _ = modified_cholesky(hessian(problem, self.x0, scheme="forward"),
+                                         problem.hessian_diagonal(self.x0))
                 if L is not None and memory is not None:
                     memory.put(problem.dt, L)
             if L is not None:
