@@ -46,8 +46,10 @@ MAX_DENSE = 1200
 #: Central-difference step in the segment angles, rad.  The error of a
 #: central difference of the gradient is truncation O(h^2 g''') plus
 #: rounding O(eps |g| / h); against the exact Hessian at 30 segments of
-#: every kind of scene (tests/test_hessian.py) it was smallest near
-#: h = 1e-5 (docs/accuracy.md, "Second-order: the batched Hessian").
+#: every kind of scene (tests/test_hessian.py) and at the bench problems'
+#: 40-node solutions it is at most 6.7e-10 of the largest entry at
+#: h = 1e-5, within 10 times of each problem's optimum (3e-6 to 1e-5;
+#: docs/accuracy.md, "Second-order: the batched Hessian").
 STEP = 1e-5
 #: Forward-difference step, rad (``scheme="forward"``: n + 1 gradients
 #: instead of 2 n, half the cost, errors O(h) + O(eps / h): at most 6e-8 of

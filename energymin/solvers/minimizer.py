@@ -33,14 +33,15 @@ problem (docs/accuracy.md).
 ``method="newton"`` and ``method="lbfgs-newton"`` (:mod:`energymin.solvers.newton`)
 and ``precondition="hessian"`` use the dense Hessian of
 :func:`energymin.solvers.hessian.hessian` instead: central differences of
-the exact gradient, 2 n copies in one batched trace, at the cost of 7 to
-12 gradients at 100 nodes and 120 at 400.  Newton needs 4 to 70
-iterations over a solve's stages and loops, and (its factor reused while it
-serves) fewer Hessians; it wins at 100 nodes (the tether 5.5 times, the
-bleb 1.6 times) and at the tight tolerance 1e-8, which L-BFGS does not
-reach on the 100-node tether; the Hessian preconditioner wins on the
-tether at 400 and 800 nodes.  Both lose 2.5 to 13 times on the other bench
-problems at 400 nodes and more, so L-BFGS stays the default
+the exact gradient, n + 1 copies in one batched trace (forward
+differences), at the cost of 3.5 gradients at 100 nodes and 50 at 400.
+Newton needs 4 to 70 iterations over a solve's stages and loops, and (its
+factor reused while it serves) fewer Hessians; it wins at 100 nodes (the
+tether 6 times, the bleb 1.5 times) and at the tight tolerance 1e-8, which
+L-BFGS does not reach on the 100-node tether; the Hessian preconditioner
+wins on the tether at 400 and 800 nodes (2 to 3 times).  Both lose 1.2 to
+5 times on the other bench problems at 400 nodes and more, so L-BFGS stays
+the default
 (docs/accuracy.md, "Second-order: the batched Hessian").
 """
 
@@ -213,7 +214,7 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
             memory.forget()  # a line search failed: refresh a kept Hessian
         if precondition == "hessian" and not restarts and x.size <= MAX_DENSE and (
                 memory is None or memory.get(problem.dt) is None):
-            # a Hessian costs 7 to 500 gradients (100 to 800 nodes): none for a converged start
+            # a Hessian costs 3.5 to 190 gradients (100 to 800 nodes): none for a converged start
             value, grad = value_and_grad(problem.energy)(x)
             nfev += 1
             if scaled_gradient(problem, x, grad, diagonal) <= gtol:

@@ -18,8 +18,8 @@ A factor is reused while it serves (:class:`HessianMemory`): each
 iteration first tries the full step of the last factor, kept if it passes
 the Armijo test and shrinks the convergence measure by at least
 :data:`REUSE_GAIN`; otherwise a fresh Hessian is taken where that step led
-(or where it started).  A step costs a gradient, a Hessian 7 to 12 of them
-at 100 nodes and 120 at 400 (docs/accuracy.md), so a stale factor that still
+(or where it started).  A step costs a gradient, a Hessian 3.5 of them at
+100 nodes and 50 at 400 (docs/accuracy.md), so a stale factor that still
 converges fast is the cheaper one.  The memory outlives a call: the outer
 loops of a solve (pole multiplier, edge radius, linker fixed point, ring)
 change the problem little between their minimisations, and each new
