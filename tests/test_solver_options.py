@@ -240,3 +240,33 @@ def test_warm_start_carries_the_hessian_factor():
     assert warm.converged and cold.converged
     assert warm.hessians == 0 < cold.hessians
     assert warm.pole_height == pytest.approx(cold.pole_height, rel=1e-6)
+
+
+def test_a_stalled_newton_hands_over_to_lbfgs():
+    """Where Newton's line search finds no admissible lower point (here every
+    trial point of the first Newton step is declared inadmissible), L-BFGS
+    goes on from where it stopped, reaches the same minimum, and the
+    message and the counts say so."""
+    from dataclasses import dataclass
+
+    from energymin.solvers.newton import MAX_HALVINGS
+
+    prob = coat_problem()
+    ref = minimize(prob, np.zeros(prob.n), 1e-8)
+    calls = []
+
+    @dataclass(frozen=True)
+    class Fenced(Problem):
+        def admissible(self, x):
+            if np.any(x) and len(calls) < MAX_HALVINGS:
+                calls.append(1)
+                return False
+            return Problem.admissible(self, x)
+
+    fenced = Fenced(prob.dt, prob.area, prob.terms, prob.kappa)
+    m = minimize(fenced, np.zeros(prob.n), 1e-8, method="newton")
+    assert len(calls) == MAX_HALVINGS
+    assert m.converged, m.message
+    assert "L-BFGS after newton stalled" in m.message and "line search found no lower" in m.message
+    assert m.hessians == 1 and len(m.log) == m.iterations > 0
+    assert m.energy == pytest.approx(ref.energy, rel=1e-10)

@@ -149,7 +149,8 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         gradient of :data:`~energymin.solvers.newton.POLISH_FROM` (or
         ``gtol`` if looser) and Newton from there.  Beyond
         :data:`~energymin.solvers.hessian.MAX_DENSE` unknowns the two Newton
-        methods are L-BFGS (the message says so).
+        methods are L-BFGS (the message says so); where Newton's line search
+        stalls, L-BFGS goes on from there.
     memory : HessianMemory or None
         A modified-Hessian factor carried between the minimisations of one
         solve (:class:`energymin.solvers.newton.HessianMemory`): Newton
@@ -184,15 +185,27 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
         m = _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
         return replace(m, message=f"{m.message} (method {method!r} is L-BFGS beyond MAX_DENSE = {MAX_DENSE} unknowns)")
     if method == "newton":
-        return newton(problem, x0, gtol, maxiter, memory=memory)
-    first = _lbfgs(problem, x0, max(gtol, POLISH_FROM), maxiter, history, max_restarts, precondition, memory)
-    if first.scaled_gradient <= gtol or first.iterations >= maxiter:
-        return first
-    polished = newton(problem, first.x, gtol, maxiter - first.iterations,
-                      log=(list(first.log.energy), list(first.log.scaled_gradient)),
-                      counts=(first.iterations, first.evaluations), memory=memory)
-    return replace(polished, restarts=first.restarts, hessians=first.hessians + polished.hessians,
-                   message=f"{polished.message} (after L-BFGS to {max(gtol, POLISH_FROM):g}: {first.message})")
+        m = newton(problem, x0, gtol, maxiter, memory=memory)
+    else:
+        first = _lbfgs(problem, x0, max(gtol, POLISH_FROM), maxiter, history, max_restarts, precondition, memory)
+        if first.scaled_gradient <= gtol or first.iterations >= maxiter:
+            return first
+        m = newton(problem, first.x, gtol, maxiter - first.iterations,
+                   log=(list(first.log.energy), list(first.log.scaled_gradient)),
+                   counts=(first.iterations, first.evaluations), memory=memory)
+        m = replace(m, restarts=first.restarts, hessians=first.hessians + m.hessians,
+                    message=f"{m.message} (after L-BFGS to {max(gtol, POLISH_FROM):g}: {first.message})")
+    if m.status != "stalled":
+        return m
+    # Newton's line search found no lower admissible point far from the
+    # minimum (measured: bare-membrane pressure scenes of the extremes suite
+    # under the clamped edge): L-BFGS goes on from where it stopped.
+    rest = _lbfgs(problem, m.x, gtol, max(1, maxiter - m.iterations), history, max_restarts, precondition, memory)
+    log = IterationLog(numpy.concatenate([m.log.energy, rest.log.energy]),
+                       numpy.concatenate([m.log.scaled_gradient, rest.log.scaled_gradient]))
+    return replace(rest, iterations=m.iterations + rest.iterations, evaluations=m.evaluations + rest.evaluations,
+                   hessians=m.hessians + rest.hessians, restarts=m.restarts + rest.restarts, log=log,
+                   message=f"{rest.message} (L-BFGS after {method} stalled: {m.message})")
 
 
 def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory=None):
