@@ -270,3 +270,16 @@ def test_a_stalled_newton_hands_over_to_lbfgs():
     assert "L-BFGS after newton stalled" in m.message and "line search found no lower" in m.message
     assert m.hessians == 1 and len(m.log) == m.iterations > 0
     assert m.energy == pytest.approx(ref.energy, rel=1e-10)
+
+
+def test_newton_out_of_patience_hands_over_to_lbfgs(monkeypatch):
+    from energymin.solvers import newton as newton_module
+
+    monkeypatch.setattr(newton_module, "PATIENCE", 2)
+    prob = coat_problem()
+    ref = minimize(prob, np.zeros(prob.n), 1e-8)
+    m = minimize(prob, np.zeros(prob.n), 1e-8, method="newton")
+    assert m.converged, m.message
+    assert "L-BFGS after newton stalled: " in m.message and "not converged in 2 iterations" in m.message
+    assert m.hessians <= 2 < m.iterations
+    assert m.energy == pytest.approx(ref.energy, rel=1e-10)

@@ -150,7 +150,9 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         ``gtol`` if looser) and Newton from there.  Beyond
         :data:`~energymin.solvers.hessian.MAX_DENSE` unknowns the two Newton
         methods are L-BFGS (the message says so); where Newton's line search
-        stalls, L-BFGS goes on from there.
+        stalls, or it has not converged in
+        :data:`~energymin.solvers.newton.PATIENCE` iterations, L-BFGS goes on
+        from there.
     memory : HessianMemory or None
         A modified-Hessian factor carried between the minimisations of one
         solve (:class:`energymin.solvers.newton.HessianMemory`): Newton
@@ -198,8 +200,8 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
     if m.status != "stalled":
         return m
     # Newton's line search found no lower admissible point far from the
-    # minimum (measured: bare-membrane pressure scenes of the extremes suite
-    # under the clamped edge): L-BFGS goes on from where it stopped.
+    # minimum, or Newton ran out of patience (newton.PATIENCE; measured on
+    # scenes of the extremes suite): L-BFGS goes on from where it stopped.
     rest = _lbfgs(problem, m.x, gtol, max(1, maxiter - m.iterations), history, max_restarts, precondition, memory)
     log = IterationLog(numpy.concatenate([m.log.energy, rest.log.energy]),
                        numpy.concatenate([m.log.scaled_gradient, rest.log.scaled_gradient]))

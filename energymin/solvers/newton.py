@@ -42,7 +42,7 @@ from energymin.solvers.hessian import hessian, modified_cholesky
 from energymin.solvers.stopping import conclude, scaled_gradient
 from energymin.solvers.threads import single_threaded_blas
 
-__all__ = ["newton", "HessianMemory", "POLISH_FROM", "ROUNDING", "ARMIJO", "MAX_HALVINGS", "REUSE_GAIN"]
+__all__ = ["newton", "HessianMemory", "POLISH_FROM", "ROUNDING", "ARMIJO", "MAX_HALVINGS", "REUSE_GAIN", "PATIENCE"]
 
 #: The scaled gradient at which ``method="lbfgs-newton"`` hands over from
 #: L-BFGS to Newton (or the solve's own gtol if looser).
@@ -56,6 +56,13 @@ ARMIJO = 1e-4
 MAX_HALVINGS = 40
 #: A stale factor's step is kept if it divides the convergence measure by at least this.
 REUSE_GAIN = 4.0
+#: Newton iterations of one call after which it gives up as stalled (and
+#: :func:`energymin.solvers.minimizer.minimize` hands over to L-BFGS).  The
+#: bench problems need at most 9 in a call; on the extremes suite's coat
+#: C = 0.03 1/nm, kappa 150 kBT, lambda0 1e-4, Newton crept on in tiny steps
+#: through an indefinite region for the whole budget of 20000 iterations
+#: (17680 Hessians, 154 s) where L-BFGS converges in 4068.
+PATIENCE = 50
 
 
 class HessianMemory:
@@ -133,6 +140,9 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
         while measure > gtol:
             if nit >= maxiter:
                 why = "newton: iteration budget spent"
+                break
+            if nit >= PATIENCE:
+                why = f"newton: not converged in {PATIENCE} iterations"
                 break
             stale = memory.get(problem.dt)
             if stale is not None:
