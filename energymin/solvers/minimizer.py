@@ -28,23 +28,44 @@ reverse-over-reverse product, about three gradients' cost), in the same
 preconditioned unknowns and with the same convergence test.  It takes 10 to
 20 Newton iterations where L-BFGS takes 100 to 250, but each needs 5 to 10
 Hessian products; measured against L-BFGS it was slower on every bench
-problem (docs/accuracy.md), so L-BFGS stays the default.
+problem (docs/accuracy.md).
+
+``method="newton"`` and ``method="lbfgs-newton"`` (:mod:`energymin.solvers.newton`)
+and ``precondition="hessian"`` use the dense Hessian of
+:func:`energymin.solvers.hessian.hessian` instead: central differences of
+the exact gradient, n + 1 copies in one batched trace (forward
+differences), at the cost of 3.5 gradients at 100 nodes and 50 at 400.
+Newton needs 4 to 70 iterations over a solve's stages and loops, and (its
+factor reused while it serves) fewer Hessians; it wins at 100 nodes (the
+tether 6 times, the bleb 1.5 times) and at the tight tolerance 1e-8, which
+L-BFGS does not reach on the 100-node tether; the Hessian preconditioner
+wins on the tether at 400 and 800 nodes (2 to 3 times).  Both lose 1.2 to
+5 times on the other bench problems at 400 nodes and more, so L-BFGS stays
+the default
+(docs/accuracy.md, "Second-order: the batched Hessian").
 """
+
+from dataclasses import replace
 
 import numpy
 from autograd import value_and_grad
 from scipy.optimize import minimize as _scipy_minimize
 
+from energymin.solvers.hessian import MAX_DENSE
+from energymin.solvers.newton import POLISH_FROM, newton
 from energymin.solvers.precondition import Preconditioner
 from energymin.solvers.result import IterationLog, Minimum
 from energymin.solvers.stopping import conclude, scaled_gradient
 from energymin.solvers.threads import single_threaded_blas
 from energymin.solvers.trust_krylov import trust_krylov
 
-__all__ = ["minimize", "check_gradient", "METHODS"]
+__all__ = ["minimize", "check_gradient", "METHODS", "PRECONDITIONERS"]
 
-#: The minimisers: ``"lbfgs"`` (default) and ``"trust-krylov"``.
-METHODS = ("lbfgs", "trust-krylov")
+#: The minimisers: ``"lbfgs"`` (default), ``"trust-krylov"``, ``"newton"``
+#: and ``"lbfgs-newton"`` (L-BFGS, then a Newton polish).
+METHODS = ("lbfgs", "trust-krylov", "newton", "lbfgs-newton")
+#: The changes of variables of the L-BFGS minimiser.
+PRECONDITIONERS = ("gauss-newton", "hessian", "diagonal")
 
 
 class _Objective:
@@ -100,7 +121,7 @@ class _Objective:
 
 
 def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
-             precondition="gauss-newton", method="lbfgs"):
+             precondition="gauss-newton", method="lbfgs", memory=None):
     """Minimise ``problem.energy`` from ``x0`` with preconditioned L-BFGS.
 
     Parameters
@@ -116,12 +137,27 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         Number of L-BFGS correction pairs kept (scipy's ``maxcor``).
     max_restarts : int
         Fresh-history restarts after a line-search failure.
-    precondition : {"gauss-newton", "diagonal"}
+    precondition : {"gauss-newton", "hessian", "diagonal"}
         The change of variables (:class:`~energymin.solvers.precondition.Preconditioner`);
-        Gauss-Newton falls back to diagonal where it is unavailable.
-    method : {"lbfgs", "trust-krylov"}
-        L-BFGS-B, or the trust-region Newton-Krylov method with autograd
-        Hessian-vector products (``history`` and ``max_restarts`` then unused).
+        Gauss-Newton falls back to diagonal where it is unavailable, the
+        Hessian to Gauss-Newton.
+    method : {"lbfgs", "trust-krylov", "newton", "lbfgs-newton"}
+        L-BFGS-B; the trust-region Newton-Krylov method with autograd
+        Hessian-vector products (``history`` and ``max_restarts`` then
+        unused); modified Newton with the batched finite-difference Hessian
+        (:func:`energymin.solvers.newton.newton`); or L-BFGS to a scaled
+        gradient of :data:`~energymin.solvers.newton.POLISH_FROM` (or
+        ``gtol`` if looser) and Newton from there.  Beyond
+        :data:`~energymin.solvers.hessian.MAX_DENSE` unknowns the two Newton
+        methods are L-BFGS (the message says so); where Newton's line search
+        stalls, or it has not converged in
+        :data:`~energymin.solvers.newton.PATIENCE` iterations, L-BFGS goes on
+        from there.
+    memory : HessianMemory or None
+        A modified-Hessian factor carried between the minimisations of one
+        solve (:class:`energymin.solvers.newton.HessianMemory`): Newton
+        starts from it and ``precondition="hessian"`` uses it, on the same
+        node distribution; a line-search restart takes a fresh one.
 
     Returns
     -------
@@ -129,10 +165,53 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         With its :class:`~energymin.solvers.result.IterationLog` (one row per
         iteration, over the restarts).
     """
+    # BLAS single-threaded for the whole minimisation, the preconditioner's
+    # factorisation included: an 800 x 800 cho_factor took 1.07 s with
+    # OpenBLAS's threads on the two busy cores and 0.016 s with one
+    # (energymin.solvers.threads).
+    with single_threaded_blas():
+        return _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, method, memory)
+
+
+def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, method, memory):
     if method == "trust-krylov":
         return trust_krylov(problem, x0, gtol, maxiter, precondition)
-    if method != "lbfgs":
+    if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+    if precondition not in PRECONDITIONERS:
+        raise ValueError(f"unknown precondition {precondition!r}; known: {', '.join(PRECONDITIONERS)}")
+    x0 = numpy.asarray(x0, float)
+    if method == "lbfgs" or not problem.admissible(x0):
+        return _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+    if x0.size > MAX_DENSE:
+        m = _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+        return replace(m, message=f"{m.message} (method {method!r} is L-BFGS beyond MAX_DENSE = {MAX_DENSE} unknowns)")
+    if method == "newton":
+        m = newton(problem, x0, gtol, maxiter, memory=memory)
+    else:
+        first = _lbfgs(problem, x0, max(gtol, POLISH_FROM), maxiter, history, max_restarts, precondition, memory)
+        if first.scaled_gradient <= gtol or first.iterations >= maxiter:
+            return first
+        m = newton(problem, first.x, gtol, maxiter - first.iterations,
+                   log=(list(first.log.energy), list(first.log.scaled_gradient)),
+                   counts=(first.iterations, first.evaluations), memory=memory)
+        m = replace(m, restarts=first.restarts, hessians=first.hessians + m.hessians,
+                    message=f"{m.message} (after L-BFGS to {max(gtol, POLISH_FROM):g}: {first.message})")
+    if m.status != "stalled":
+        return m
+    # Newton's line search found no lower admissible point far from the
+    # minimum, or Newton ran out of patience (newton.PATIENCE; measured on
+    # scenes of the extremes suite): L-BFGS goes on from where it stopped.
+    rest = _lbfgs(problem, m.x, gtol, max(1, maxiter - m.iterations), history, max_restarts, precondition, memory)
+    log = IterationLog(numpy.concatenate([m.log.energy, rest.log.energy]),
+                       numpy.concatenate([m.log.scaled_gradient, rest.log.scaled_gradient]))
+    return replace(rest, iterations=m.iterations + rest.iterations, evaluations=m.evaluations + rest.evaluations,
+                   hessians=m.hessians + rest.hessians, restarts=m.restarts + rest.restarts, log=log,
+                   message=f"{rest.message} (L-BFGS after {method} stalled: {m.message})")
+
+
+def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory=None):
+    """Preconditioned L-BFGS-B with restarts (:func:`minimize`'s ``method="lbfgs"``)."""
     x = numpy.asarray(x0, float).copy()
     if not problem.admissible(x):
         value, grad = value_and_grad(problem.energy)(x)
@@ -140,13 +219,24 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
                        evaluations=1, restarts=0,
                        message="not converged: the starting profile crosses the axis (r < 0 off the pole)",
                        status="inadmissible start", log=IterationLog())
-    nit = nfev = restarts = 0
+    nit = nfev = restarts = hessians = 0
     message = ""
     sg = numpy.inf
     energies, measures = [], []  # the iteration log
     while True:
         diagonal = problem.hessian_diagonal(x)
-        precond = Preconditioner(problem, x, precondition)
+        if restarts and memory is not None:
+            memory.forget()  # a line search failed: refresh a kept Hessian
+        if precondition == "hessian" and not restarts and x.size <= MAX_DENSE and (
+                memory is None or memory.get(problem.dt) is None):
+            # a Hessian costs 3.5 to 190 gradients (100 to 800 nodes): none for a converged start
+            value, grad = value_and_grad(problem.energy)(x)
+            nfev += 1
+            if scaled_gradient(problem, x, grad, diagonal) <= gtol:
+                message = "already converged at the start"
+                break
+        precond = Preconditioner(problem, x, precondition, memory)
+        hessians += precond.hessians
         objective = _Objective(problem, precond)
 
         def check(intermediate_result):
@@ -201,7 +291,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
             break
         restarts += 1
     return conclude(problem, x, value, grad, gtol, iterations=nit, evaluations=nfev, why=f"scipy: {message}",
-                    log=(energies, measures), spent=nit >= maxiter, restarts=restarts)
+                    log=(energies, measures), spent=nit >= maxiter, restarts=restarts, hessians=hessians)
 
 
 def check_gradient(problem, x, step=1e-6, rtol=1e-5):
