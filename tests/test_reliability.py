@@ -286,9 +286,12 @@ def test_a_rerun_beside_a_partial_run_needs_resume_or_overwrite(tmp_path, capsys
     assert _tree(out) == done
 
 
-def test_resume_continues_the_same_scene_exactly(tmp_path):
-    """Resumed after a crash at step 3 = uninterrupted, to the bit (same process, same BLAS)."""
-    scene_file, out, work = _partial_run(tmp_path)
+@pytest.mark.parametrize("solver", ["", 'method = "newton"', 'precondition = "hessian"', 'method = "lbfgs-newton"'])
+def test_resume_continues_the_same_scene_exactly(tmp_path, solver):
+    """Resumed after a crash at step 3 = uninterrupted, to the bit (same process, same BLAS),
+    also under the second-order settings, whose Hessian factor a checkpoint does not hold."""
+    text = KINETICS + (f"[solver]\n{solver}\n" if solver else "")
+    scene_file, out, work = _partial_run(tmp_path, text=text)
     assert main(["run", str(scene_file), "-o", str(out), "--quiet", "--resume"]) == 0
     assert main(["run", str(scene_file), "-o", str(tmp_path / "ref"), "--quiet"]) == 0
     a = formats.read_csv_table(tmp_path / "ref" / "timeseries.csv")

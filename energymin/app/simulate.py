@@ -556,6 +556,12 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_f
                        phi_pole=None if row["phi_pole"] is None else f"{row['phi_pole']:.3f}")
             if stop_reason != "completed" or state.step % tm.checkpoint_every == 0 or state.step == tm.steps:
                 save_checkpoint(work, state, scene)
+                # A checkpoint does not hold the Hessian factor that second-order
+                # settings carry from step to step (solver.method newton, ...), and
+                # a resumed run starts without one: so does the run itself from here,
+                # and a resumed run continues it to the bit (tests/test_kinetics_resume*).
+                if eq.hessian_memory is not None:
+                    eq.hessian_memory.forget()
             if stop_reason != "completed":
                 break
     finally:
