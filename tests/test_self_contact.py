@@ -124,3 +124,9 @@ def test_a_closing_neck_at_fine_resolution():
     z = numpy.concatenate([up[::-1], w / 2 * numpy.sin(theta[1:]), up[1:]])
     assert self_contact(r, z, 1.05 * w)
     assert not self_contact(r, z, 0.95 * w)
+
+
+@pytest.mark.parametrize("gap", [0.0, -1.0, float("nan")])
+def test_a_gap_that_is_not_positive_is_refused(gap):
+    with pytest.raises(ValueError, match="gap must be > 0"):
+        self_contact(numpy.array([0.0, 1.0, 2.0]), numpy.array([1.0, 0.5, 0.0]), gap)

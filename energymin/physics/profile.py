@@ -425,7 +425,7 @@ def self_contact(r, z, gap):
     lies within ``gap`` of some segment, the closest point of the segment
     more than 2 pi gap of arclength away from the node.
 
-    O(n log n) at any resolution: the segments are grouped into *chunks* of
+    The cost: the segments are grouped into *chunks* of
     consecutive segments spanning about ``gap`` of arclength each, every
     chunk enclosed by a disc (centre its first node, radius R its farthest
     node).  A node of chunk A within gap of a segment of chunk B needs
@@ -435,8 +435,14 @@ def self_contact(r, z, gap):
     2 pi gap apart cannot hold a far pair and are dropped.  Only the chunks
     left, those that come near a part of the curve far from them along it,
     are searched node by node (each segment against the nodes within
-    gap + l/2 of its midpoint): none on an embedded smooth profile, the two
-    sides of a closing neck (benchmarks/self_contact_scaling.py).
+    gap + l/2 of its midpoint).  On an embedded smooth profile there are
+    none, and the test is O(n log n) at any resolution (5.6 ms at 5000 nodes,
+    benchmarks/self_contact_scaling.py); near a contact (the two sides of a
+    closing neck) the searched stretch costs as many pairs as it has nodes
+    within gap + l/2 of each segment, its own neighbours along the curve
+    included: about N^2 for a stretch of fixed length at segments much
+    shorter than the gap (two parallel walls 40 gap long, 1.5 gap apart:
+    34, 147 and 500 ms at 2000, 4000 and 8000 nodes, measured in review).
 
     Parameters
     ----------
@@ -449,6 +455,8 @@ def self_contact(r, z, gap):
     -------
     bool
     """
+    if not gap > 0:
+        raise ValueError(f"self_contact: gap must be > 0 nm, got {gap!r}")
     p = numpy.stack([numpy.asarray(r, float), numpy.asarray(z, float)], axis=1)
     a, b = p[:-1], p[1:]
     ab = b - a
@@ -486,10 +494,10 @@ def self_contact(r, z, gap):
     counts = numpy.fromiter((len(h) for h in found), dtype=int, count=len(found))
     seg = numpy.repeat(segs, counts)
     node = nodes[numpy.fromiter((k for h in found for k in h), dtype=int, count=int(counts.sum()))]
-    L2 = numpy.maximum(lengths[seg] ** 2, 1e-300)
+    L2 = numpy.maximum(numpy.sum(ab[seg] * ab[seg], axis=1), 1e-300)  # as the all-pairs definition rounds it
     d = p[node] - a[seg]
     t = numpy.clip(numpy.sum(d * ab[seg], axis=1) / L2, 0.0, 1.0)
     dist = numpy.linalg.norm(p[node] - (a[seg] + t[:, None] * ab[seg]), axis=1)
-    s_seg = s[seg] + t * lengths[seg]
+    s_seg = s[seg] + t * numpy.sqrt(L2)
     far = numpy.abs(s[node] - s_seg) > 2.0 * numpy.pi * gap
     return bool(numpy.any(far & (dist < gap)))
