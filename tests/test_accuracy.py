@@ -50,12 +50,18 @@ def test_tenth_percent_preset_tether_force():
 
 
 def test_ten_thousandth_preset_small_force():
-    """The cheapest closed-form check of the 0.01% preset (6-8 iterations at 1200 nodes)."""
+    """The cheapest closed-form check of the 0.01% preset (6-8 iterations at 1200 nodes).
+
+    The small force is within 1e-4 already at the 0.1% preset's 400 nodes
+    (-7.9e-5), so the promise alone would not tell the presets apart: the
+    pole height must also be within 2e-5 (measured -8.4e-6 at the preset;
+    the point force converges at order 1.6, docs/accuracy.md), which the
+    0.1% preset's settings fail."""
     prob, scene, eq = solved("small_force", 1e-4)
     assert scene.mesh.nodes == 1200 and scene.solver.gtol == 1e-7
     values, exact = prob.measure(eq), prob.exact(scene, eq)
     for q, v in values.items():
-        assert abs(v / exact[q] - 1.0) < 1e-4, (q, v, exact[q])
+        assert abs(v / exact[q] - 1.0) < 2e-5, (q, v, exact[q])
 
 
 @pytest.mark.slow

@@ -33,8 +33,8 @@ problem (docs/accuracy.md).
 ``method="newton"`` and ``method="lbfgs-newton"`` (:mod:`energymin.solvers.newton`)
 and ``precondition="hessian"`` use the dense Hessian of
 :func:`energymin.solvers.hessian.hessian` instead: central differences of
-the exact gradient, n + 1 copies in one batched trace (forward
-differences), at the cost of 3.5 gradients at 100 nodes and 50 at 400.
+the exact gradient, forward differences of n + 1 copies in one batched
+trace (``scheme="forward"``), at the cost of 3.5 gradients at 100 nodes and 50 at 400.
 Newton needs 4 to 70 iterations over a solve's stages and loops, and (its
 factor reused while it serves) fewer Hessians; it wins at 100 nodes (the
 tether 6 times, the bleb 1.5 times) and at the tight tolerance 1e-8, which
@@ -166,9 +166,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         iteration, over the restarts).
     """
     # BLAS single-threaded for the whole minimisation, the preconditioner's
-    # factorisation included: an 800 x 800 cho_factor took 1.07 s with
-    # OpenBLAS's threads on the two busy cores and 0.016 s with one
-    # (energymin.solvers.threads).
+    # factorisation included (why: energymin.solvers.threads).
     with single_threaded_blas():
         return _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, method, memory)
 

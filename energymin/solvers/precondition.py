@@ -20,8 +20,9 @@ has an estimate, or the factorisation fails, the Hessian diagonal estimate
 instead.
 
 ``kind="hessian"`` uses the problem's own Hessian instead
-(:func:`energymin.solvers.hessian.hessian`, central differences of the
-exact gradient), made positive definite by adding a multiple of the
+(:func:`energymin.solvers.hessian.hessian` with ``scheme="forward"``:
+forward differences of the exact gradient, n + 1 of them in one batched
+trace), made positive definite by adding a multiple of the
 Hessian diagonal estimate (:func:`energymin.solvers.hessian.modified_cholesky`);
 the minimiser refreshes it, like the Gauss-Newton estimate, at each
 restart and each stage.

@@ -66,7 +66,7 @@ class Problem:
         ``x`` of shape (n,) gives a float; a batch (..., n) of angles gives
         the energies of its profiles, (...,), each as its own evaluation
         would (:func:`energymin.solvers.hessian.hessian` uses one batched
-        trace for 2 n gradients).
+        trace for the n + 1 gradients of a forward-difference Hessian).
         """
         p = self.profile(x)
         total = 0.0

@@ -73,7 +73,7 @@ class Minimum:
         gradients).
     hessians : int
         Dense finite-difference Hessians (:func:`energymin.solvers.hessian.hessian`,
-        one batched trace of 2 n gradients each) taken by Newton steps or a
+        one batched trace of n + 1 gradients each, forward differences) taken by Newton steps or a
         Hessian preconditioner.
     """
 
