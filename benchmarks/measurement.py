@@ -16,9 +16,10 @@ installed one).
 * :func:`markdown_table` - rows of cells as a markdown table;
 * :func:`median_time` - median wall time of repeated calls;
 * :func:`blas_threads` - optionally limit BLAS threads for a whole run
-  (``--blas-threads``): the preconditioner's dense build runs outside the
-  minimiser's single-threaded section, and on busy cores multithreaded
-  OpenBLAS there can cost more than the rest of a solve.
+  (``--blas-threads``): the minimiser runs its BLAS single-threaded
+  (:mod:`energymin.solvers.threads`), but other code (the BVP solver, the
+  node distribution) does not, and on busy cores multithreaded OpenBLAS can
+  cost more than the rest of a solve.
 """
 
 import math

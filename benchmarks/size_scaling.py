@@ -57,6 +57,7 @@ from energymin.scene import load_scene, with_changes  # noqa: E402
 from energymin.solvers import grid  # noqa: E402
 from energymin.solvers.equilibrium import solve  # noqa: E402
 from energymin.solvers.precondition import MAX_DENSE, Preconditioner  # noqa: E402
+from energymin.solvers.threads import single_threaded_blas  # noqa: E402
 from energymin.verify.reference_problems import PROBLEMS  # noqa: E402
 
 DEFAULT_NODES = (100, 200, 400, 800, 1600, 3200, 5000)
@@ -138,7 +139,8 @@ def measure_one(problem, n, repeats, solve_repeats, overrides, rates, linkers, r
         "lipids_s": median_time(lambda: ps_kinetics.step(ps, H, 20.0, rates), repeats)[0],
         "noise_s": median_time(lambda: noise_model.perturb(phi, 0.01, 20.0, rng), repeats)[0],
     }
-    t_pre, pre = median_time(lambda: Preconditioner(prob, x, kind), repeats)
+    with single_threaded_blas():  # as the minimiser builds it (energymin.solvers.threads)
+        t_pre, pre = median_time(lambda: Preconditioner(prob, x, kind), repeats)
     row["precondition_s"] = t_pre
     row["precondition_kind"] = pre.kind
     return row
