@@ -36,7 +36,6 @@ reference from 400 nodes); its numbers mean nothing.
 """
 
 import argparse
-import shlex
 import statistics
 import sys
 import time
@@ -222,10 +221,7 @@ def main(argv=None):
     ap.add_argument("--tol", type=float, default=1e-6, help="solve_bvp tolerance of the BVP route (default 1e-6)")
     ap.add_argument("--guess-accuracy", type=float, default=0.01, help="the --accuracy preset of the BVP's guess")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="a solver setting for every energymin solve, e.g. solver.method=lbfgs (repeatable)")
-    ap.add_argument("--blas-threads", type=int, help="limit BLAS threads for the whole run (default: as energymin runs)")
-    ap.add_argument("--markdown", help="write the report here (default: stdout only)")
+    measurement.add_common_options(ap, "every energymin solve")
     ap.add_argument("--quick", action="store_true", help="smoke test: two scenes, one repeat, a short ladder")
     args = ap.parse_args(argv)
     try:
@@ -245,16 +241,13 @@ def main(argv=None):
         return 2
     repeats = 1 if args.quick else args.repeats
     ladder = QUICK_LADDER if args.quick else LADDER
-    command = "python benchmarks/bvp_ratio.py " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    command = measurement.command_line("bvp_ratio", argv)
     head = measurement.header(command.strip(), overrides, args.blas_threads)
     with measurement.blas_threads(args.blas_threads):
         rows = [measure_scene(s, accuracy, args.tol, repeats, args.guess_accuracy, ladder, overrides,
                               QUICK_REFERENCE_NODES if args.quick else REFERENCE_NODES) for s in scenes]
     text = format_report(rows, accuracy, args.tol, head + measurement.end_load(), ladder)
-    if args.markdown:
-        measurement.write_text(args.markdown, text)
-    print(text)
-    return 0
+    return measurement.finish(text, args.markdown)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ installed one).
 
 import math
 import os
+import shlex
 import statistics
 import sys
 import tomllib
@@ -98,6 +99,35 @@ def check_overrides(changes):
         with_changes(tether(50), dict(changes))
     except SceneError as exc:
         raise ValueError(f"--set: {exc}") from None
+
+
+def add_common_options(ap, what="every solve"):
+    """The options every measuring script takes: ``--set``, ``--blas-threads``, ``--markdown``.
+
+    Parameters
+    ----------
+    ap : argparse.ArgumentParser
+    what : str
+        Which solves ``--set`` applies to, for its help text.
+    """
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help=f"a solver setting for {what}, e.g. solver.method=lbfgs (repeatable)")
+    ap.add_argument("--blas-threads", type=int, help="limit BLAS threads for the whole run (default: as energymin runs)")
+    ap.add_argument("--markdown", help="write the report here (default: stdout only)")
+
+
+def command_line(script, argv):
+    """The command that reproduces a run: ``python benchmarks/SCRIPT.py ARGS`` (quoted)."""
+    args = argv if argv is not None else sys.argv[1:]
+    return f"python benchmarks/{script}.py " + " ".join(shlex.quote(a) for a in args)
+
+
+def finish(text, markdown):
+    """Write the report to ``markdown`` (if given, whole or not at all) and print it; exit status 0."""
+    if markdown:
+        write_text(markdown, text)
+    print(text)
+    return 0
 
 
 def header(command, overrides=None, blas=None):

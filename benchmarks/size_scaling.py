@@ -36,7 +36,6 @@ and the bud, one repeat); its numbers mean nothing.
 
 import argparse
 import math
-import shlex
 import sys
 import time
 from pathlib import Path
@@ -304,10 +303,7 @@ def main(argv=None):
     ap.add_argument("--problems", help="comma-separated bench problems (default tether,bud,bleb)")
     ap.add_argument("--repeats", type=int, default=5, help="calls per timed piece (median)")
     ap.add_argument("--solve-repeats", type=int, default=3, help=f"fresh solves per N up to {ONE_SOLVE_ABOVE} nodes")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="a solver setting for every solve, e.g. solver.method=lbfgs (repeatable)")
-    ap.add_argument("--blas-threads", type=int, help="limit BLAS threads for the whole run (default: as energymin runs)")
-    ap.add_argument("--markdown", help="write the report here (default: stdout only)")
+    measurement.add_common_options(ap, "every solve")
     ap.add_argument("--figure", help="write the log-log figure here (PNG)")
     ap.add_argument("--quick", action="store_true", help="smoke test: 100 and 200 nodes, small_force and bud, one repeat")
     args = ap.parse_args(argv)
@@ -332,7 +328,7 @@ def main(argv=None):
         print(f"size_scaling: --problems from {','.join(k for k, v in PROBLEMS.items() if v.solves)}, "
               f"--nodes in [20, 20000] (got {','.join(problems)} / {','.join(map(str, nodes))})", file=sys.stderr)
         return 2
-    command = "python benchmarks/size_scaling.py " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    command = measurement.command_line("size_scaling", argv)
     head = measurement.header(command.strip(), overrides, args.blas_threads)
     with measurement.blas_threads(args.blas_threads):
         rows = run(problems, nodes, repeats, solve_repeats, overrides)
@@ -340,10 +336,7 @@ def main(argv=None):
     text = format_report(rows, fits, verdicts(rows, fits), head + measurement.end_load())
     if args.figure:
         text += f"\nFigure: {plot(rows, fits, args.figure)}\n"
-    if args.markdown:
-        measurement.write_text(args.markdown, text)
-    print(text)
-    return 0
+    return measurement.finish(text, args.markdown)
 
 
 if __name__ == "__main__":

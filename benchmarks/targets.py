@@ -37,7 +37,6 @@ mean nothing.
 import argparse
 import json
 import os
-import shlex
 import statistics
 import subprocess
 import sys
@@ -231,10 +230,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="fresh solves / runs / processes per row (median)")
     ap.add_argument("--reference-nodes", type=int, default=1600, help="fine reference of the bleb and the bud")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="a solver setting for every in-process solve, e.g. solver.method=lbfgs (repeatable)")
-    ap.add_argument("--blas-threads", type=int, help="limit BLAS threads for the whole run (default: as energymin runs)")
-    ap.add_argument("--markdown", help="write the report here (default: stdout only)")
+    measurement.add_common_options(ap, "every in-process solve")
     ap.add_argument("--quick", action="store_true", help="smoke test: the 1%% rows, one repeat, coarse references, 60 s of kinetics")
     args = ap.parse_args(argv)
     try:
@@ -247,7 +243,7 @@ def main(argv=None):
         return 2
     repeats = 1 if args.quick else args.repeats
     reference_nodes = 400 if args.quick else args.reference_nodes
-    command = "python benchmarks/targets.py " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    command = measurement.command_line("targets", argv)
     head = measurement.header(command.strip(), overrides, args.blas_threads)
     with measurement.blas_threads(args.blas_threads):
         targets = STATIC_TARGETS[:1] if args.quick else STATIC_TARGETS
@@ -257,10 +253,7 @@ def main(argv=None):
     rows.append(cold_row(repeats, args.blas_threads))
     rows.append(gallery_row())
     text = format_report(rows, head + measurement.end_load(), reference_nodes)
-    if args.markdown:
-        measurement.write_text(args.markdown, text)
-    print(text)
-    return 0
+    return measurement.finish(text, args.markdown)
 
 
 if __name__ == "__main__":

@@ -69,3 +69,17 @@ def central_difference(fun, x, step=1e-6):
         e[j] = step
         cols.append((numpy.asarray(fun(x + e), float) - numpy.asarray(fun(x - e), float)) / (2.0 * step))
     return numpy.stack(cols, axis=-1)
+
+
+def random_distribution(n, seed=0):
+    """A random node distribution: (n,) arclength fractions in a 1:3 range of sizes, summing to 1."""
+    dt = numpy.random.default_rng(seed).uniform(0.5, 1.5, n)
+    return dt / dt.sum()
+
+
+def smooth_random_angles(n, seed=0, amp=0.5):
+    """Smooth random segment angles, (n,) rad: five sine modes, clipped to |psi| <= 1.2."""
+    rng = numpy.random.default_rng(seed)
+    t = (numpy.arange(n) + 0.5) / n
+    psi = sum(amp / k * rng.standard_normal() * numpy.sin(numpy.pi * k * t) for k in range(1, 6))
+    return numpy.clip(psi, -1.2, 1.2)

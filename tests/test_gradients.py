@@ -19,6 +19,7 @@ from energymin.solvers.minimizer import check_gradient
 from energymin.solvers.problem import Problem
 from energymin.scene import scene_from_dict
 from energymin.physics.terms import bending, force, linkers, pressure, tension
+from conftest import random_distribution, smooth_random_angles
 
 from conftest import central_difference
 
@@ -28,15 +29,11 @@ AREA = 2.0e6  # nm^2: flat radius ~800 nm
 
 
 def dist(n=N, seed=0):
-    dt = np.random.default_rng(seed).uniform(0.5, 1.5, n)
-    return dt / dt.sum()
+    return random_distribution(n, seed)
 
 
 def smooth_angles(n=N, seed=0, amp=0.5):
-    rng = np.random.default_rng(seed)
-    t = (np.arange(n) + 0.5) / n
-    psi = sum(amp / k * rng.standard_normal() * np.sin(np.pi * k * t) for k in range(1, 6))
-    return np.clip(psi, -1.2, 1.2)
+    return smooth_random_angles(n, seed, amp)
 
 
 def touching_pole(n=N, seed=0, flat=3):

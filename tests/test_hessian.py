@@ -20,6 +20,7 @@ from energymin.physics.terms import bending, force, linkers, pressure, tension
 from energymin.solvers.edge import ClampedProblem
 from energymin.solvers.hessian import check_hessian, hessian, modified_cholesky
 from energymin.solvers.problem import Problem
+from conftest import random_distribution, smooth_random_angles
 
 KAPPA = 370.26
 AREA = 2.0e6  # nm^2: flat radius ~800 nm
@@ -27,15 +28,11 @@ N = 30
 
 
 def dist(n=N, seed=0):
-    dt = np.random.default_rng(seed).uniform(0.5, 1.5, n)
-    return dt / dt.sum()
+    return random_distribution(n, seed)
 
 
 def smooth_angles(n=N, seed=0, amp=0.5):
-    rng = np.random.default_rng(seed)
-    t = (np.arange(n) + 0.5) / n
-    psi = sum(amp / k * rng.standard_normal() * np.sin(np.pi * k * t) for k in range(1, 6))
-    return np.clip(psi, -1.2, 1.2)
+    return smooth_random_angles(n, seed, amp)
 
 
 def material_field(seed=0, low=0.2, high=1.0):

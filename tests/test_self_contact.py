@@ -35,6 +35,17 @@ def all_pairs_contact(r, z, gap):
     return bool(numpy.min(numpy.where(near, numpy.inf, dist)) < gap)
 
 
+def u_neck(w, arm_segments, bottom_segments):
+    """A U of width w: down a wall at r = 0 from z = 100, a half circle of radius w/2
+    at the bottom, up a wall at r = w; (r, z) of its nodes."""
+    up = numpy.linspace(0, 100, arm_segments + 1)
+    theta = numpy.linspace(numpy.pi, 2 * numpy.pi, bottom_segments + 1)
+    r = numpy.concatenate([numpy.zeros(arm_segments + 1), w / 2 + w / 2 * numpy.cos(theta[1:]),
+                           numpy.full(arm_segments, w)])
+    z = numpy.concatenate([up[::-1], w / 2 * numpy.sin(theta[1:]), up[1:]])
+    return r, z
+
+
 def test_a_lemniscate_crosses_only_at_its_node():
     """Bernoulli's lemniscate x = cos t / (1 + sin^2 t), y = sin t cos t / (1 + sin^2 t)
     passes the origin at t = pi/2 and 3 pi/2 and nowhere else meets itself."""
@@ -67,12 +78,7 @@ def test_an_embedded_bud_has_none_at_5000_nodes():
 def test_a_closing_neck_touches_within_its_gap_only():
     """Two parts of a neck a distance w apart touch for gap > w, not for gap < w."""
     w = 2.0
-    up = numpy.linspace(0, 100, 201)
-    # down the right wall at r = w, a semicircle of radius w/2 at the bottom, up at r = 0? no:
-    # a U of width w: left wall r=0, bottom half circle, right wall r=w (long arms)
-    theta = numpy.linspace(numpy.pi, 2 * numpy.pi, 41)
-    r = numpy.concatenate([numpy.zeros(201), w / 2 + w / 2 * numpy.cos(theta[1:]), numpy.full(200, w)])
-    z = numpy.concatenate([up[::-1], w / 2 * numpy.sin(theta[1:]), up[1:]])
+    r, z = u_neck(w, 200, 40)
     assert self_contact(r, z, 1.1 * w)
     assert not self_contact(r, z, 0.9 * w)
     assert all_pairs_contact(r, z, 1.1 * w) and not all_pairs_contact(r, z, 0.9 * w)
@@ -118,10 +124,7 @@ def test_finely_sampled_curves_agree_with_all_pairs():
 def test_a_closing_neck_at_fine_resolution():
     """The U-shaped neck of width w with segments of w/100: contact for gap > w only."""
     w = 2.0
-    up = numpy.linspace(0, 100, 5001)
-    theta = numpy.linspace(numpy.pi, 2 * numpy.pi, 161)
-    r = numpy.concatenate([numpy.zeros(5001), w / 2 + w / 2 * numpy.cos(theta[1:]), numpy.full(5000, w)])
-    z = numpy.concatenate([up[::-1], w / 2 * numpy.sin(theta[1:]), up[1:]])
+    r, z = u_neck(w, 5000, 160)
     assert self_contact(r, z, 1.05 * w)
     assert not self_contact(r, z, 0.95 * w)
 
