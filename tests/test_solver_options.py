@@ -283,3 +283,18 @@ def test_newton_out_of_patience_hands_over_to_lbfgs(monkeypatch):
     assert "L-BFGS after newton stalled: " in m.message and "not converged in 2 iterations" in m.message
     assert m.hessians <= 2 < m.iterations
     assert m.energy == pytest.approx(ref.energy, rel=1e-10)
+
+
+def test_newton_counts_its_hessians_in_the_records(tmp_path):
+    """summary.json and to_dict() carry the dense Hessians a second-order setting took
+    (none under the default), as they carry the Hessian-vector products of trust-krylov."""
+    import json
+
+    from energymin.output.run_writer import write_run
+
+    eq = small(**{"solver.method": "newton"})
+    assert eq.converged and eq.hessians > 0
+    assert eq.to_dict()["hessians"] == eq.hessians
+    write_run(eq, tmp_path / "out")
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["hessians"] == eq.hessians
+    assert small().to_dict()["hessians"] == 0

@@ -68,6 +68,7 @@ def summarize(eq, n_theta=N_THETA):
         "iterations": eq.iterations,
         "evaluations": eq.evaluations,
         "hessian_products": eq.hessian_products,
+        "hessians": eq.hessians,
         "scaled_gradient": eq.scaled_gradient,
         "wall_time_s": eq.wall_time_s,
         "energy": eq.energy,

@@ -175,8 +175,8 @@ class Equilibrium:
         dict
             The keys of summary.json that need no revolved mesh, with the
             same meaning: "converged", "message", "nodes", "iterations",
-            "evaluations", "hessian_products", "scaled_gradient",
-            "wall_time_s" (s), "energy" (pN nm per term and "total"),
+            "evaluations", "hessian_products", "hessians" (dense Hessians of
+            the second-order settings), "scaled_gradient", "wall_time_s" (s), "energy" (pN nm per term and "total"),
             "pole_height", "z_max" (nm), "pole_force" (pN or None),
             "phi_pole", "area" (nm^2), "volume" (nm^3), "edge_radius" (nm),
             "overhang", "crosses_itself", "edge_fraction", "neck_radius" (nm
@@ -195,6 +195,7 @@ class Equilibrium:
             "iterations": self.iterations,
             "evaluations": self.evaluations,
             "hessian_products": self.hessian_products,
+            "hessians": self.hessians,
             "scaled_gradient": self.scaled_gradient,
             "wall_time_s": self.wall_time_s,
             "energy": self.energy,
