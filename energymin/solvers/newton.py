@@ -163,10 +163,12 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
                             if nit >= maxiter:
                                 continue
                 memory.forget()
-            L, _ = modified_cholesky(hessian(problem, x, scheme="forward"), problem.hessian_diagonal(x))
+            H = hessian(problem, x, scheme="forward")
+            L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
             nhess += 1
             if L is None:
-                why = "newton: the Hessian is not finite"
+                why = ("newton: the Hessian is not finite" if not numpy.all(numpy.isfinite(H))
+                       else f"newton: no shift up to {tau:.3g} of the diagonal made the Hessian positive definite")
                 break
             memory.put(problem.dt, L)
             p = -cho_solve((L, True), grad, check_finite=False)
