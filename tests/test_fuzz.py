@@ -697,8 +697,10 @@ def test_subprocess_ctrl_c_keeps_the_checkpoint_and_resume_finishes(tmp_path):
     """SIGINT during a kinetics run: exit 130, one line, no output folder, the checkpoint kept."""
     (tmp_path / "k.toml").write_text(KINETICS_LONG)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-m", "energymin", "run", "k.toml", "-o", "out", "--quiet"],
-                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    # -X faulthandler: if the run does not exit after SIGINT, SIGABRT makes it print
+    # every thread's traceback, so that a failure says where it was.
+    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "energymin", "run", "k.toml", "-o", "out",
+                             "--quiet"], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     checkpoint = tmp_path / "out.partial" / "checkpoint.npz"
     deadline = time.time() + 240
     while not checkpoint.exists() and time.time() < deadline and proc.poll() is None:
@@ -706,7 +708,13 @@ def test_subprocess_ctrl_c_keeps_the_checkpoint_and_resume_finishes(tmp_path):
     assert checkpoint.exists(), proc.stderr.read().decode() if proc.poll() is not None else "no checkpoint"
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
+    try:
+        out, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        out, err = proc.communicate(timeout=60)
+        pytest.fail("the run did not exit within 120 s of SIGINT; its threads then (faulthandler):\n"
+                    + err.decode()[-6000:])
     err = err.decode()
     assert proc.returncode == 130, err
     assert "interrupted" in err and "--resume" in err and "Traceback" not in err
