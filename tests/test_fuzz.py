@@ -698,9 +698,13 @@ def test_subprocess_ctrl_c_keeps_the_checkpoint_and_resume_finishes(tmp_path):
     (tmp_path / "k.toml").write_text(KINETICS_LONG)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     # -X faulthandler: if the run does not exit after SIGINT, SIGABRT makes it print
-    # every thread's traceback, so that a failure says where it was.
+    # every thread's traceback, so that a failure says where it was.  SIGINT is given
+    # back its default action in the child: a suite started in the background by a
+    # non-interactive shell (nohup ... &) ignores SIGINT, the child inherits that, and
+    # Python then installs no KeyboardInterrupt handler (the run went on untouched).
     proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "energymin", "run", "k.toml", "-o", "out",
-                             "--quiet"], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                             "--quiet"], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     checkpoint = tmp_path / "out.partial" / "checkpoint.npz"
     deadline = time.time() + 240
     while not checkpoint.exists() and time.time() < deadline and proc.poll() is None:
