@@ -257,22 +257,22 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
             nfev += objective.nfev
             value, grad = objective.value_and_grad_at(x)
             break
-        with single_threaded_blas():
-            res = _scipy_minimize(
-                objective,
-                numpy.zeros_like(x),
-                jac=True,
-                method="L-BFGS-B",
-                callback=check,
-                options={
-                    "maxiter": max(1, maxiter - nit),
-                    "maxcor": history,
-                    "ftol": 0.0,
-                    "gtol": 0.0,
-                    "maxls": 40,
-                    "maxfun": 10 * maxiter,
-                },
-            )
+        # (BLAS is single-threaded here: minimize holds the limit for the whole call)
+        res = _scipy_minimize(
+            objective,
+            numpy.zeros_like(x),
+            jac=True,
+            method="L-BFGS-B",
+            callback=check,
+            options={
+                "maxiter": max(1, maxiter - nit),
+                "maxcor": history,
+                "ftol": 0.0,
+                "gtol": 0.0,
+                "maxls": 40,
+                "maxfun": 10 * maxiter,
+            },
+        )
         nit += int(res.nit)
         nfev += objective.nfev
         message = str(res.message)

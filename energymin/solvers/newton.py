@@ -136,6 +136,24 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
         energies.append(float(value))
         measures.append(measure)
 
+    def try_step(p, step, slope):
+        """(point, energy, gradient) of x + step p if it is admissible, finite and
+        acceptable: Armijo, or, where the full step's predicted decrease -slope/2 is
+        below the energy's rounding, a lower convergence measure; else None."""
+        nonlocal nfev
+        trial = x + step * p
+        if not problem.admissible(trial):
+            return None
+        v, g = vg(trial)
+        nfev += 1
+        if not (numpy.isfinite(v) and numpy.all(numpy.isfinite(g))):
+            return None
+        if v <= value + ARMIJO * step * slope:
+            return trial, v, g
+        if -0.5 * slope <= ROUNDING * abs(value) and scaled_gradient(problem, trial, g) < measure:
+            return trial, v, g
+        return None
+
     with single_threaded_blas():
         while measure > gtol:
             if nit >= maxiter:
@@ -147,21 +165,14 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
             stale = memory.get(problem.dt)
             if stale is not None:
                 # the full step of the last factor: kept if it converges fast
-                trial = x - cho_solve((stale, True), grad, check_finite=False)
-                if problem.admissible(trial):
-                    v, g = vg(trial)
-                    nfev += 1
-                    if numpy.isfinite(v) and numpy.all(numpy.isfinite(g)):
-                        m_trial = scaled_gradient(problem, trial, g)
-                        slope = float(grad @ (trial - x))
-                        rounding = -0.5 * slope <= ROUNDING * abs(value)
-                        if slope < 0 and (v <= value + ARMIJO * slope or (rounding and m_trial < measure)):
-                            fast = m_trial * REUSE_GAIN <= measure
-                            record(trial, v, g)
-                            if fast or measure <= gtol:
-                                continue
-                            if nit >= maxiter:
-                                continue
+                p = -cho_solve((stale, True), grad, check_finite=False)
+                slope = float(grad @ p)
+                got = try_step(p, 1.0, slope) if slope < 0 else None
+                if got is not None:
+                    before = measure
+                    record(*got)
+                    if measure * REUSE_GAIN <= before or measure <= gtol or nit >= maxiter:
+                        continue
                 memory.forget()
             H = hessian(problem, x, scheme="forward")
             L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
@@ -174,19 +185,10 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
             p = -cho_solve((L, True), grad, check_finite=False)
             slope = float(grad @ p)
             step, accepted = 1.0, None
-            rounding = -0.5 * slope <= ROUNDING * abs(value)
             for _ in range(MAX_HALVINGS):
-                trial = x + step * p
-                if problem.admissible(trial):
-                    v, g = vg(trial)
-                    nfev += 1
-                    if numpy.isfinite(v) and numpy.all(numpy.isfinite(g)):
-                        if v <= value + ARMIJO * step * slope:
-                            accepted = (trial, v, g)
-                            break
-                        if rounding and scaled_gradient(problem, trial, g) < measure:
-                            accepted = (trial, v, g)
-                            break
+                accepted = try_step(p, step, slope)
+                if accepted is not None:
+                    break
                 step *= 0.5
             if accepted is None:
                 why = "newton: the line search found no lower admissible point"
