@@ -18,6 +18,7 @@ from energymin.app.run import write_run
 from energymin.output import formats
 from energymin.output.names import PROFILE_FILE, TIMESERIES_FILE
 from energymin.scene import accuracy
+from energymin.solvers.edge import EDGE_TOL
 
 from conftest import ROOT, load_script
 
@@ -118,7 +119,11 @@ def test_equilibrium_to_dict_carries_its_numbers_through_json(tether):
     # frustums) holds the patch area, and its pole sits at the prescribed height
     r, z = (numpy.array(back["profile"][k]) for k in ("r", "z"))
     area = numpy.sum(numpy.pi * (r[:-1] + r[1:]) * numpy.hypot(numpy.diff(r), numpy.diff(z)))
-    assert area == pytest.approx(scene.membrane.area, rel=1e-8)
+    assert area == pytest.approx(p.area, rel=1e-12)
+    # to the edge root find's tolerance (EdgeRadius.tolerance: gtol times the
+    # excess area at the 1% preset, 4e-6 of the area here)
+    assert abs(area - scene.membrane.area) <= max(EDGE_TOL * scene.membrane.area,
+                                                  scene.solver.gtol * p.excess_area)
     assert z[0] == pytest.approx(scene.pole.height, rel=1e-4)
     # the scene it carries is the scene solved
     assert energymin.scene_from_dict(back["scene"]) == scene

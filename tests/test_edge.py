@@ -81,14 +81,17 @@ def test_the_two_conditions_coincide_where_the_edge_is_flat():
     lambda(S)/lambda0 - 1 is below 2e-9), so both conditions have one continuum
     solution.  The two discrete problems (fixed area with a free edge, fixed
     edge radius with the area found) differ by a discretisation term of their
-    own: measured 4.9e-7 in pole height at 100 nodes and 1.4e-7 at 200,
-    against 9e-4 between either and the BVP at 100 nodes; energies to 5e-10."""
+    own: measured 4.9e-7 in pole height at 100 nodes and 1.6e-7 at 200,
+    against 9e-4 between either and the BVP at 100 nodes; energies to 5e-10.
+    gtol 1e-9, not 1e-10: 1e-10 is at the rounding floor of the clamped
+    problem's energy, where L-BFGS-B stops on its relative reduction (at 1.1e-10
+    with numpy 2.4.6 / scipy 1.17.1; the floor moves with the build)."""
     d = {"name": "bud", "membrane": {"kappa_kBT": 90.0, "tension": 0.001, "area": 4.0e7},
          "curvature": {"value": 0.013, "area": 50265.0}}
     gap = {}
     for n in (100, 200):
-        paper = solve(_scene(d, n, "paper", gtol=1e-10))
-        frame = solve(_scene(d, n, "frame", gtol=1e-10))
+        paper = solve(_scene(d, n, "paper", gtol=1e-9))
+        frame = solve(_scene(d, n, "frame", gtol=1e-9))
         assert paper.converged and frame.converged
         gap[n] = abs(paper.pole_height / frame.pole_height - 1)
         assert gap[n] < 2e-6

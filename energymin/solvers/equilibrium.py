@@ -22,8 +22,9 @@
 gradient below ``solver.gtol``, the pole within ``1e-6 |h|`` of its
 height (:data:`energymin.solvers.mechanics.POLE_TOL`), phi changing by less
 than :data:`energymin.solvers.steady_state.PHI_TOL`, and the clamped patch's
-area within :data:`energymin.solvers.edge.EDGE_TOL` of ``membrane.area``;
-and every stage was solved.  :func:`_equilibrium` is the one place that
+area within :data:`energymin.solvers.edge.EDGE_TOL` of ``membrane.area``
+(or ``solver.gtol`` times the excess area where that is looser,
+:meth:`energymin.solvers.edge.EdgeRadius.tolerance`); and every stage was solved.  :func:`_equilibrium` is the one place that
 decides it and writes the message that says why not.
 """
 
