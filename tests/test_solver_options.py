@@ -121,6 +121,23 @@ def test_status_says_why_it_stopped():
     assert bad.status == "inadmissible start" and not bad.converged and len(bad.log) == 0
 
 
+@pytest.mark.parametrize("method", ["lbfgs", "trust-krylov", "newton"])
+def test_a_converged_start_is_returned_as_it_is(method):
+    """From a minimum (an outer loop's next minimisation starts from one
+    often) every method returns at once, without a step and without a
+    floating-point warning: scipy's trust-krylov checks no stopping rule
+    before its first step, and its subproblem solver formed 0 * inf on the
+    gradient of 6.5e-10 it was given there."""
+    import warnings
+    prob = coat_problem()
+    x = minimize(prob, np.zeros(prob.n), 1e-9).x
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        again = minimize(prob, x, 1e-6, method=method)
+    assert again.converged and again.iterations == 0 and len(again.log) == 0
+    assert np.array_equal(again.x, x)
+
+
 def test_spent_budget_stops_the_stages_and_says_so():
     """solver.maxiter spent on the first, coarse stage: the finer stages are
     not solved, the result is not converged, and its message gives both

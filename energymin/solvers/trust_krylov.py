@@ -44,6 +44,13 @@ def trust_krylov(problem, x0, gtol, maxiter, precondition="gauss-newton"):
         ``hessian_products`` counts the Hessian-vector products.
     """
     x0 = numpy.asarray(x0, float).copy()
+    # A converged start (an outer loop's next minimisation, often) is returned
+    # as it is: scipy checks no stopping rule before its first step, and on a
+    # gradient near zero its subproblem solver (trlib) forms 0 * inf.
+    value, grad = value_and_grad(problem.energy)(x0)
+    if scaled_gradient(problem, x0, grad) <= gtol:
+        return conclude(problem, x0, value, grad, gtol, iterations=0, evaluations=1,
+                        why="already converged at the start", log=([], []), spent=False, hessian_products=0)
     precond = Preconditioner(problem, x0, precondition)
     n = x0.size
     # The change of variables as an explicit matrix, so that autograd can
@@ -57,7 +64,7 @@ def trust_krylov(problem, x0, gtol, maxiter, precondition="gauss-newton"):
     vg = value_and_grad(f)
     hvp = hessian_vector_product(f)
     diagonal = problem.hessian_diagonal(x0)
-    state = {"nfev": 0, "nhev": 0, "last": None}
+    state = {"nfev": 1, "nhev": 0, "last": None}  # the start check above
     energies, measures = [], []  # the iteration log
 
     def fun(y):
