@@ -12,8 +12,9 @@ Time enters through the kinetics only.  Each step of length dt
    predicted end shape (a second-order predictor-corrector, two solves);
 2. brings the membrane back to mechanical equilibrium at those fields,
    warm-started from the previous shape (:func:`energymin.solvers.equilibrium.solve`
-   without its coarse stages), to a tolerance relative to the change over
-   the step (``time.relative_gtol``);
+   without its coarse stages), or from the shape and edge radius
+   extrapolated from the last two or three steps (:func:`extrapolated_start`),
+   to a tolerance relative to the change over the step (``time.relative_gtol``);
 3. records a row of the time series and looks for events: the first
    overhang (psi past the vertical: the microparticle criterion) and
    pinch-off (a neck narrower than ``time.pinch_radius`` or a profile that
@@ -62,7 +63,8 @@ from energymin.scene import scene_to_dict
 from energymin.physics.terms import pressure as pressure_term
 from energymin.solvers import records
 
-__all__ = ["Run", "simulate", "material_grid", "self_touching", "runaway_cause", "run_kinetics"]
+__all__ = ["Run", "simulate", "material_grid", "self_touching", "runaway_cause", "run_kinetics",
+           "extrapolated_start", "TREND_STEPS"]
 
 #: The tightest tolerance a step's solve is given (``time.relative_gtol``):
 #: above the rounding floor of the scaled gradient, measured 4e-12 at 100
@@ -74,6 +76,14 @@ RUNAWAY_PHI = 0.01
 #: The least rise of the pole over ``time.runaway_steps`` steps, as a
 #: fraction of its height, that :func:`runaway_cause` reads as a runaway.
 RUNAWAY_RISE = 0.1
+#: The most equilibria a step's start is extrapolated from
+#: (:func:`extrapolated_start`): 3, a quadratic in time.  On the WT bud
+#: (examples/wt_bud, 100 nodes) steps 2-30 took 397 evaluations from the
+#: last shape, 307 from a linear and 251 from a quadratic extrapolation.
+TREND_STEPS = 3
+#: Weights of the polynomial extrapolation one step on through k equally
+#: spaced points, oldest first.
+_EXTRAPOLATION = {1: (1.0,), 2: (-1.0, 2.0), 3: (1.0, -3.0, 3.0)}
 
 
 def material_grid(scene, n):
@@ -353,9 +363,45 @@ def _shape(t, eq):
     return {"t": t, **{k: numpy.asarray(v, float) for k, v in profile_columns(eq).items()}}
 
 
-def _solve_step(scene, state, warm, phi, ps):
+def extrapolated_start(trend):
+    """Segment angles and edge radius one step on from the last equilibria.
+
+    The polynomial through the last ``k`` equilibria (k <= :data:`TREND_STEPS`,
+    equally spaced in time, all on one node distribution), evaluated one
+    step on: the last one (k = 1), ``2 x_n - x_(n-1)``, or
+    ``3 x_n - 3 x_(n-1) + x_(n-2)``.  The shape and the edge radius are
+    extrapolated each; an extrapolated shape that crosses the axis is
+    replaced by the last one.  Only the start of the minimisation moves: the
+    equilibrium it finds, and its tolerance, are the step's.
+
+    Parameters
+    ----------
+    trend : list of Equilibrium
+        Oldest first, at least one; the last is the step's warm start.
+
+    Returns
+    -------
+    x : (n,) float
+        Segment angles, rad.
+    edge_radius : float or None
+        nm, under ``membrane.edge = "paper"``; None otherwise.
+    """
+    last = trend[-1]
+    weights = _EXTRAPOLATION[len(trend)]
+    x = sum(w * eq.x for w, eq in zip(weights, trend))
+    if not last.problem.admissible(x):
+        x = last.x
+    radius = _edge_radius(last)
+    if radius is not None:
+        radius = float(sum(w * _edge_radius(eq) for w, eq in zip(weights, trend)))
+    return x, radius
+
+
+def _solve_step(scene, state, warm, phi, ps, trend=None):
     """The equilibrium at the step's fields, warm-started from ``warm``.
 
+    ``trend`` (the equilibria that led to ``warm``, ending with it): start
+    from their extrapolation (:func:`extrapolated_start`) instead.
     Solved to the step's relative tolerance (:func:`_step_scene`).  Where
     that target lies below what rounding lets the scaled gradient reach
     (measured 2.2e-9 on a near-flat 40-node patch under 2 pN, whose small
@@ -363,7 +409,8 @@ def _solve_step(scene, state, warm, phi, ps):
     ``solver.gtol`` from where it stopped.
     """
     tight = _step_scene(scene, state, warm, phi, ps)
-    trial = _equilibrate(tight, state, phi, ps, x0=warm.x, dt0=warm.problem.dt, edge_radius=_edge_radius(warm),
+    x0, radius = extrapolated_start(trend or [warm])
+    trial = _equilibrate(tight, state, phi, ps, x0=x0, dt0=warm.problem.dt, edge_radius=radius,
                          memory=warm.hessian_memory)
     if (not trial.converged and tight.solver.gtol < scene.solver.gtol
             and trial.scaled_gradient <= scene.solver.gtol):
@@ -374,8 +421,11 @@ def _solve_step(scene, state, warm, phi, ps):
     return trial
 
 
-def _one_step(scene, state, eq, phi, ps, dt, rng):
+def _one_step(scene, state, eq, phi, ps, dt, rng, trend=None):
     """Fields and equilibrium one step of length dt on from ``eq``: (eq, phi, ps).
+
+    ``trend``: the equilibria of the steps of length dt that led to ``eq``
+    (ending with it), whose extrapolation the first solve starts from.
 
     ``time.coupling = "split"``: the kinetics at the shape of ``eq``, then
     the equilibrium.  ``"heun"``: that is the predictor; the corrector
@@ -388,7 +438,7 @@ def _one_step(scene, state, eq, phi, ps, dt, rng):
     start = _shape_on_material(state, eq)
     if scene.time.coupling == "heun":
         pred_phi, pred_ps = _kinetics(scene, phi, ps, start, dt, rng, noise=False)
-        pred = _solve_step(scene, state, eq, pred_phi, pred_ps)
+        pred = _solve_step(scene, state, eq, pred_phi, pred_ps, trend)
         if not pred.converged:
             return pred, pred_phi, pred_ps
         end = _shape_on_material(state, pred)
@@ -398,20 +448,21 @@ def _one_step(scene, state, eq, phi, ps, dt, rng):
     else:
         new_phi, new_ps = _kinetics(scene, phi, ps, start, dt, rng)
         warm = eq
-    trial = _solve_step(scene, state, warm, new_phi, new_ps)
+    trial = _solve_step(scene, state, warm, new_phi, new_ps, trend if warm is eq else None)
     if warm is not eq:  # the step's work counts both solves
         trial = replace(trial, iterations=trial.iterations + warm.iterations,
                         evaluations=trial.evaluations + warm.evaluations)
     return trial, new_phi, new_ps
 
 
-def _advance(scene, state, eq, phi, ps, dt, rng, depth):
+def _advance(scene, state, eq, phi, ps, dt, rng, depth, trend=None):
     """One step of length dt from equilibrium ``eq``; halves on failure.
 
-    Returns (eq, phi, ps, substeps, ok).
+    ``trend`` (see :func:`_one_step`) serves the whole step only: the half
+    steps start from the last shape.  Returns (eq, phi, ps, substeps, ok).
     """
     rng_before = rng.bit_generator.state
-    trial, new_phi, new_ps = _one_step(scene, state, eq, phi, ps, dt, rng)
+    trial, new_phi, new_ps = _one_step(scene, state, eq, phi, ps, dt, rng, trend)
     if trial.converged or depth >= scene.time.max_halvings:
         return trial, new_phi, new_ps, 1, trial.converged
     rng.bit_generator.state = rng_before
@@ -505,13 +556,21 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_f
     rng.bit_generator.state = state.rng_state
     stop_reason = "completed"
     ok = True
+    # The equilibria of the last whole steps on the current node distribution,
+    # oldest first, ending with eq: what the next step's start is extrapolated
+    # from.  Emptied where a resumed run would have none (a checkpoint), at a
+    # regrid and after a halved step.
+    trend = [eq]
     bar = Progress(tm.steps, progress, unit="step", label=scene.name, initial=state.step)
     try:
         while state.step < tm.steps:
             if state.step > 0 and state.step % tm.regrid_every == 0 and scene.mesh.distribution == "adaptive":
                 x, dt_grid = _regrid(scene, eq)
                 eq = _equilibrate(scene, state, state.phi, state.ps, x0=x, dt0=dt_grid)
-            eq, phi, ps, substeps, converged = _advance(scene, state, eq, state.phi, state.ps, tm.step, rng, 0)
+                trend = [eq]
+            eq, phi, ps, substeps, converged = _advance(scene, state, eq, state.phi, state.ps, tm.step, rng, 0,
+                                                        trend)
+            trend = (trend + [eq])[-TREND_STEPS:] if substeps == 1 else [eq]
             state.step += 1
             state.t = tm.step * state.step
             state.phi, state.ps = phi, ps
@@ -562,6 +621,9 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_f
                 # and a resumed run continues it to the bit (tests/test_kinetics_resume*).
                 if eq.hessian_memory is not None:
                     eq.hessian_memory.forget()
+                # Nor does it hold the trend: a resumed run starts the next step
+                # from the last shape, and so does this one.
+                trend = [eq]
             if stop_reason != "completed":
                 break
     finally:
