@@ -1,6 +1,6 @@
 """Benchmark the quasi-static kinetics on the seed's Fig. 4 WT scene.
 
-    python benchmarks/kinetics_bench.py [--repeats 3] [--cold-every 4] [--method M[,M2...]] [--precondition P]
+    python benchmarks/kinetics_bench.py [--repeats 3] [--cold-every 4] [--method M[,M2...]] [--precondition P] [--trend-steps K]
 
 For examples/wt_bud/wt_bud.toml (WT PS kinetics, zeta = 0.1, k_lin = 0.05
 pN/nm, 16 min in 20 s steps, 100 nodes) and the same scene at the default
@@ -36,8 +36,9 @@ from energymin.app.simulate import _coat, _phi_field, simulate
 SCENE = Path(__file__).resolve().parents[1] / "examples" / "wt_bud" / "wt_bud.toml"
 
 
-def timed_run(scene):
-    """One whole run: (Run, wall time s, time in its solves s, evaluations in its solves)."""
+def timed_run(scene, trend_steps=1):
+    """One whole run: (Run, wall time s, time in its solves s, evaluations in its solves);
+    ``trend_steps`` as :func:`energymin.app.simulate.simulate` takes it."""
     spent = [0.0, 0]
     inner = simulate_module.solve
 
@@ -54,20 +55,20 @@ def timed_run(scene):
     try:
         with tempfile.TemporaryDirectory() as work:
             t0 = time.perf_counter()
-            run = simulate(scene, work, progress=False)
+            run = simulate(scene, work, progress=False, trend_steps=trend_steps)
             wall = time.perf_counter() - t0
     finally:
         simulate_module.solve = inner
     return run, wall, spent[0], spent[1]
 
 
-def timings(scenes, repeats):
+def timings(scenes, repeats, trend_steps=1):
     """Interleaved whole runs of each scene: per scene, a dict of the last Run and
     the wall times, solve times and evaluations of every repeat."""
-    out = [{"run": None, "walls": [], "solves": [], "evaluations": []} for _ in scenes]
+    out = [{"run": None, "walls": [], "solves": [], "evaluations": [], "trend_steps": trend_steps} for _ in scenes]
     for _ in range(repeats):
         for i, scene in enumerate(scenes):
-            run, wall, solve_s, evaluations = timed_run(scene)
+            run, wall, solve_s, evaluations = timed_run(scene, trend_steps)
             out[i]["run"] = run
             out[i]["walls"].append(wall)
             out[i]["solves"].append(solve_s)
@@ -89,7 +90,7 @@ def bench(scene, timed, cold_every):
                                   state.ps.copy() if state.ps is not None else None, row["iterations"])
 
     with tempfile.TemporaryDirectory() as work:
-        replay = simulate(scene, work, progress=False, on_step=grab)
+        replay = simulate(scene, work, progress=False, on_step=grab, trend_steps=timed["trend_steps"])
     a_mat = replay.state.a_material
     warm, cold = [], []
     for step, (phi, ps, it_warm) in sorted(fields.items()):
@@ -122,6 +123,8 @@ def main(argv=None):
     ap.add_argument("--method", help="solver.method of the runs (lbfgs, newton, lbfgs-newton, trust-krylov); "
                                      "several, comma-separated, are timed interleaved")
     ap.add_argument("--precondition", help="solver.precondition of the runs (gauss-newton, hessian, diagonal)")
+    ap.add_argument("--trend-steps", type=int, default=1, choices=(1, 2, 3),
+                    help="start each step from the extrapolation through this many steps (simulate's trend_steps)")
     args = ap.parse_args(argv)
     base = load_scene(SCENE)
     if args.precondition:
@@ -134,7 +137,8 @@ def main(argv=None):
                                   ("default density 4e-4 /nm^2", with_changes(setting, {"linkers.density": 4e-4})))]
     print(f"solver settings: method {', '.join(methods)}; precondition {base.solver.precondition}", file=sys.stderr)
     print(f"load average before: {os.getloadavg()}", file=sys.stderr)
-    timed = timings([scene for _, _, scene in cases], args.repeats)
+    print(f"trend_steps {args.trend_steps}", file=sys.stderr)
+    timed = timings([scene for _, _, scene in cases], args.repeats, args.trend_steps)
     print("| method | scene | steps | t_end (s) | stop | first overhang (s) | median wall (s) | wall times (s) |"
           " median solve time (s) | iterations | evaluations | per step (median) | warm / cold iterations, mean |"
           " warm / cold, median |")

@@ -296,3 +296,39 @@ def test_sub_barrier_force_with_linkers_letting_go_is_no_runaway(tmp_path):
     # (measured: 0.68, 0.61, 0.54, 0.48, 0.43 nm at 169 nm, a relaxation).
     rises = numpy.diff([r["pole_height"] for r in rows[-6:]])
     assert numpy.all(numpy.diff(rises) < 0) and rises[-1] < 0.01 * rows[-1]["pole_height"], rises
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_extrapolated_starts_find_the_same_steps_and_resume_to_the_bit(tmp_path):
+    """simulate(..., trend_steps=3) starts each step from the quadratic through
+    the last three: the equilibria it reaches are the default's to the solver
+    tolerance (about as close as L-BFGS and Newton at one tolerance), and a run
+    stopped after a checkpoint and resumed continues it to the bit (the trend
+    is dropped at every checkpoint, as a resumed run has none)."""
+    scene = scene_from_dict(dict(BASE, time={"duration": 16.0, "step": 2.0, "checkpoint_every": 4}))
+    last = simulate(scene, tmp_path / "last", progress=False)
+    trend = simulate(scene, tmp_path / "trend", progress=False, trend_steps=3)
+    newton = simulate(with_changes(scene, {"solver.method": "newton"}), tmp_path / "newton", progress=False)
+    heights = [numpy.array([r["pole_height"] for r in run.state.rows]) for run in (last, trend, newton)]
+    spread = numpy.max(numpy.abs(heights[0] - heights[2]))
+    # both differences are two minimisers' stops at one tolerance (measured
+    # 4.9e-4 and 4.2e-4 nm on 47 nm): within twice the L-BFGS / Newton one
+    assert 0 < spread < 1e-4 * numpy.max(heights[0])
+    assert numpy.max(numpy.abs(heights[1] - heights[0])) <= 2 * spread
+
+    def stop_at_six(state, row):
+        if state.step == 6:
+            raise _Stop
+
+    work = tmp_path / "resumed"
+    with pytest.raises(_Stop):
+        simulate(scene, work, progress=False, on_step=stop_at_six, trend_steps=3)
+    resumed = simulate(scene, work, resume=True, progress=False, trend_steps=3)
+    assert resumed.state.rows[4]["step"] == 4
+    for col in ("t", "pole_height", "z_max", "phi_pole", "energy"):
+        assert [r[col] for r in resumed.state.rows] == [r[col] for r in trend.state.rows], col
+    with pytest.raises(ValueError, match="trend_steps"):
+        simulate(scene, tmp_path / "bad", progress=False, trend_steps=4)

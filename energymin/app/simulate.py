@@ -12,9 +12,10 @@ Time enters through the kinetics only.  Each step of length dt
    predicted end shape (a second-order predictor-corrector, two solves);
 2. brings the membrane back to mechanical equilibrium at those fields,
    warm-started from the previous shape (:func:`energymin.solvers.equilibrium.solve`
-   without its coarse stages), or from the shape and edge radius
-   extrapolated from the last two or three steps (:func:`extrapolated_start`),
-   to a tolerance relative to the change over the step (``time.relative_gtol``);
+   without its coarse stages) or, with ``simulate(..., trend_steps=2 or 3)``,
+   from the shape and edge radius extrapolated from the last steps
+   (:func:`extrapolated_start`), to a tolerance relative to the change over
+   the step (``time.relative_gtol``);
 3. records a row of the time series and looks for events: the first
    overhang (psi past the vertical: the microparticle criterion) and
    pinch-off (a neck narrower than ``time.pinch_radius`` or a profile that
@@ -77,9 +78,12 @@ RUNAWAY_PHI = 0.01
 #: fraction of its height, that :func:`runaway_cause` reads as a runaway.
 RUNAWAY_RISE = 0.1
 #: The most equilibria a step's start is extrapolated from
-#: (:func:`extrapolated_start`): 3, a quadratic in time.  On the WT bud
-#: (examples/wt_bud, 100 nodes) steps 2-30 took 397 evaluations from the
-#: last shape, 307 from a linear and 251 from a quadratic extrapolation.
+#: (:func:`extrapolated_start`, ``simulate(..., trend_steps=...)``): 3, a
+#: quadratic in time.  On the WT bud (examples/wt_bud, 100 nodes) steps 2-30
+#: took 397 evaluations from the last shape, 307 from a linear and 251 from
+#: a quadratic extrapolation; but a runaway (no equilibrium: fig6's PS + F)
+#: ran on to another length and stop time (docs/performance.md), so the
+#: default stays the last shape (1).
 TREND_STEPS = 3
 #: Weights of the polynomial extrapolation one step on through k equally
 #: spaced points, oldest first.
@@ -387,6 +391,8 @@ def extrapolated_start(trend):
         nm, under ``membrane.edge = "paper"``; None otherwise.
     """
     last = trend[-1]
+    if len(trend) == 1:
+        return last.x, _edge_radius(last)
     weights = _EXTRAPOLATION[len(trend)]
     x = sum(w * eq.x for w, eq in zip(weights, trend))
     if not last.problem.admissible(x):
@@ -508,7 +514,7 @@ def _initial_state(scene):
     return state, eq
 
 
-def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_from=None):
+def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_from=None, trend_steps=1):
     """Run the kinetics of a scene with a ``[time]`` table.
 
     Parameters
@@ -530,11 +536,20 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_f
         (:func:`energymin.output.checkpoint.load_checkpoint`; :func:`run_kinetics`
         passes what :func:`energymin.output.checkpoint.prepare_work_folder` read):
         continued without reading the file again, whatever ``resume``.
+    trend_steps : {1, 2, 3}
+        Start each step's minimisation from the last shape (1, the default)
+        or from the extrapolation through the last 2 or 3 whole steps on the
+        same node distribution (:func:`extrapolated_start`).  Fewer
+        evaluations where the shape follows the fields smoothly; where the
+        load has no equilibrium (a runaway) the steps' shapes depend on
+        their start, and the run does not end where the default's does.
 
     Returns
     -------
     Run
     """
+    if trend_steps not in _EXTRAPOLATION:
+        raise ValueError(f"trend_steps must be 1, 2 or 3 (at most TREND_STEPS = {TREND_STEPS}), got {trend_steps!r}")
     t_start = time.perf_counter()
     work = Path(workdir)
     if not work.is_dir():
@@ -570,7 +585,7 @@ def simulate(scene, workdir, resume=False, progress=True, on_step=None, resume_f
                 trend = [eq]
             eq, phi, ps, substeps, converged = _advance(scene, state, eq, state.phi, state.ps, tm.step, rng, 0,
                                                         trend)
-            trend = (trend + [eq])[-TREND_STEPS:] if substeps == 1 else [eq]
+            trend = (trend + [eq])[-trend_steps:] if substeps == 1 else [eq]
             state.step += 1
             state.t = tm.step * state.step
             state.phi, state.ps = phi, ps
