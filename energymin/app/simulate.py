@@ -426,7 +426,7 @@ def _advance(scene, state, eq, phi, ps, dt, rng, depth):
 def _regrid(scene, eq):
     """The warm start carried to an adapted node distribution."""
     p = eq.profile
-    dt_new = grid.adapted(p.s, p.c1, eq.x.size)
+    dt_new = grid.adapted(p.s, p.c1, eq.x.size, edges=grid.material_edges(scene, p.s, p.r, p.a_node))
     return grid.resample_angles(eq.problem.dt, eq.x, dt_new), dt_new
 
 

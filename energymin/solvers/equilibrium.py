@@ -334,7 +334,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         if sol is not None or dt.size != count:
             if adaptive and sol is not None:
                 p = sol.problem.profile(x)
-                dt_new = grid.adapted(p.s, p.c1, count)
+                dt_new = grid.adapted(p.s, p.c1, count, edges=grid.material_edges(scene, p.s, p.r, p.a_node))
             else:
                 dt_new = grid.uniform(count)
             x_new = grid.resample_angles(dt, x, dt_new)

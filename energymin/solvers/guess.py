@@ -108,4 +108,6 @@ def initial_guess(scene, n):
     if scene.mesh.distribution == "uniform":
         return dt, numpy.zeros(n)
     length = numpy.sqrt(area / numpy.pi)
-    return grid.graded(n, model.core_length(scene) / length), numpy.zeros(n)
+    flat = numpy.linspace(0.0, length, 4001)  # s = r on the flat start, a = pi r^2
+    edges = [(x / length, d * length) for x, d in grid.material_edges(scene, flat, flat, numpy.pi * flat**2)]
+    return grid.graded(n, model.core_length(scene) / length, edges), numpy.zeros(n)
