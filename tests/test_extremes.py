@@ -27,7 +27,9 @@ EXPECTED = {
     "pressure p=0.001": ("stopped", ["edge condition", "no equilibrium on this patch"]),
     "pressure p=1e-06 k_lin=0.01 zeta=1": ("converged", []),
     "coat C=0.05 kappa=10kBT lambda=0.0001": ("stopped", ["crosses itself"]),
-    "coat C=0.03 kappa=150kBT lambda=0.1": ("stopped", ["crosses the axis"]),
+    # a 4.4 nm neck at 100 nodes since the coat edge has its own share of the
+    # nodes (grid.EDGE_SHARE); before, the 50-node resampling crossed the axis
+    "coat C=0.03 kappa=150kBT lambda=0.1": ("converged", []),
     "tether nodes=20": ("converged", []),
 }
 
@@ -108,10 +110,17 @@ def test_linkers_hold_what_the_bare_membrane_cannot(fast):
     assert 1.0 < fast["force F=30 k_lin=0.5 zeta=0.001"][3].pole_height < 100.0
 
 
-def test_neck_finer_than_the_nodes_keeps_an_admissible_result(fast):
-    """A 3 nm neck on a stiff, tense membrane: refining from 41 to 50 nodes
-    would pass the neck through the axis; the solve keeps the 41-node result."""
-    _, reason, checks, eq = fast["coat C=0.03 kappa=150kBT lambda=0.1"]
+def test_neck_finer_than_the_nodes_keeps_an_admissible_result():
+    """A 3 nm neck on a stiff, tense membrane (C = 0.032 1/nm; the fast case
+    C = 0.03 converges since the coat edge has its share of the nodes):
+    refining from 41 to 50 nodes would pass the neck through the axis; the
+    solve keeps the 41-node result."""
+    case = extremes.Case("coat C=0.032 kappa=150kBT lambda=0.1", "coat",
+                         {"membrane": {"kappa_kBT": 150.0, "tension": 0.1},
+                          "curvature": {"value": 0.032, "area": extremes.COAT_AREA}})
+    eq = solve(case.scene())
+    status, reason, checks = extremes.classify(eq)
+    assert status == "stopped" and "crosses the axis" in reason
     assert checks["admissible"] and np.all(eq.profile.r[1:] > 0)
     assert "at 41 nodes" in reason
 

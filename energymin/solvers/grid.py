@@ -37,6 +37,9 @@ import numpy
 
 __all__ = ["uniform", "graded", "adapted", "material_edges", "equidistribute", "resample_angles", "EDGE_SHARE"]
 
+#: Passes of the [1, 2, 1]/4 filter on a monitor (:func:`equidistribute`).
+SMOOTHING = 4
+
 #: Share of the nodes given to each field edge by :func:`adapted` and
 #: :func:`graded` (docs/discretisation.md, "Node distributions").
 EDGE_SHARE = 0.04
@@ -51,7 +54,7 @@ def uniform(n):
     return numpy.full(n, 1.0 / n)
 
 
-def equidistribute(t, density, n, smoothing=4, max_ratio=1.3):
+def equidistribute(t, density, n, smoothing=SMOOTHING, max_ratio=1.3):
     """Fractions of ``n`` segments each carrying an equal share of ``density``.
 
     Parameters
@@ -73,9 +76,7 @@ def equidistribute(t, density, n, smoothing=4, max_ratio=1.3):
     dt : (n,) float
     """
     t = numpy.asarray(t, float)
-    d = numpy.maximum(numpy.asarray(density, float), 1e-300)
-    for _ in range(smoothing):
-        d = numpy.concatenate([[d[0]], 0.25 * d[:-2] + 0.5 * d[1:-1] + 0.25 * d[2:], [d[-1]]])
+    d = _smoothed(numpy.maximum(numpy.asarray(density, float), 1e-300), smoothing)
     # Limit the growth of segment length between neighbours: in terms of the
     # cumulative density u, the log-density may fall by at most
     # log(max_ratio) per 1/n of u.  Fine regions are widened (the density
@@ -100,6 +101,13 @@ def equidistribute(t, density, n, smoothing=4, max_ratio=1.3):
     return dt / dt.sum()
 
 
+def _smoothed(d, passes):
+    """``passes`` passes of the [1, 2, 1]/4 filter over the samples, ends kept."""
+    for _ in range(passes):
+        d = numpy.concatenate([[d[0]], 0.25 * d[:-2] + 0.5 * d[1:-1] + 0.25 * d[2:], [d[-1]]])
+    return d
+
+
 def _cumulative(t, d):
     return numpy.concatenate([[0.0], numpy.cumsum(0.5 * (d[1:] + d[:-1]) * numpy.diff(t))])
 
@@ -122,7 +130,7 @@ def graded(n, core_fraction, edges=()):
     t = numpy.linspace(0.0, 1.0, 4001)
     t = numpy.unique(numpy.concatenate([t, numpy.linspace(0.0, c, 2001)]))
     density = 1.0 + numpy.where(t <= c, 1.0 / c, 0.0)
-    return equidistribute(*_with_edges(t, density, edges, n), n)
+    return equidistribute(*_with_edges(t, density, edges, n), n, smoothing=0)
 
 
 def adapted(s, c1, n, floor=None, edges=()):
@@ -150,7 +158,7 @@ def adapted(s, c1, n, floor=None, edges=()):
     turning = numpy.sum(0.5 * (c1[1:] + c1[:-1]) * numpy.diff(s))
     alpha = floor if floor is not None else max(turning / L, 1e-12)
     x, density = _with_edges(s, numpy.sqrt(alpha**2 + c1**2), edges, n)
-    return equidistribute(x / L, density, n)
+    return equidistribute(x / L, density, n, smoothing=0)
 
 
 def material_edges(scene, s, r, a):
@@ -204,13 +212,15 @@ def _sech2(u):
 
 
 def _with_edges(x, density, edges, n):
-    """A density with each edge's share added.
+    """A density with each edge's share added, smoothed.
 
-    The density (the monitor) is normalised to carry ``1 - k EDGE_SHARE``
+    The density (the monitor) is smoothed on its own samples
+    (:data:`SMOOTHING` passes), so that the edges' samples, which move with
+    the profile, do not change what the filter sees; it is then normalised to carry ``1 - k EDGE_SHARE``
     and each of the k edges adds ``EDGE_SHARE`` times its own density,
-    widened first to the sech^2 of width h if it is narrower than the
-    segment h the monitor alone gives at its peak for ``n`` segments (a
-    sech^2 of width w peaks at 1/(2 w)).
+    widened first to the sech^2 of width h about its centroid if it is
+    narrower than the segment h the monitor alone gives there for ``n``
+    segments (a sech^2 of width w peaks at 1/(2 w)).
 
     Parameters
     ----------
@@ -227,17 +237,21 @@ def _with_edges(x, density, edges, n):
     Returns
     -------
     x, density : (m',) float
-        The samples merged with the edges' and the density there.
+        The samples merged with the edges' and the density there, for
+        :func:`equidistribute` with ``smoothing=0``.
     """
+    density = _smoothed(numpy.maximum(density, 1e-300), SMOOTHING)
     if not edges:
         return x, density
     total = _cumulative(x, density)[-1]
     widened = []
     for xe, de in edges:
-        peak = numpy.argmax(de)
-        cell = total / (n * numpy.interp(xe[peak], x, density))
-        if 0.5 / de[peak] < cell:
-            xw = xe[peak] + cell * _EDGE_SAMPLES
+        # centroid and peak, not the argmax: they move continuously with the
+        # profile, so nearby profiles (two edge conditions) get nearby grids
+        centre = _cumulative(xe, xe * de)[-1]
+        cell = total / (n * numpy.interp(centre, x, density))
+        if 0.5 / numpy.max(de) < cell:
+            xw = centre + cell * _EDGE_SAMPLES
             inside = (xw > x[0]) & (xw < x[-1])
             xe, de = xw[inside], _sech2(_EDGE_SAMPLES[inside])
             de = de / _cumulative(xe, de)[-1]
