@@ -10,6 +10,10 @@ log2(e_n / e_2n) and the arclength of the segment that holds the coat edge
 monotonically.
 
     nice -n 10 python benchmarks/coat_convergence.py [--scenes bud_0.013,bud_0.015] [--nodes 100,200,400,800,1600] [--gtol 1e-9] [--tol 1e-8]
+    nice -n 10 python benchmarks/coat_convergence.py --presets [--tol 1e-8]
+
+``--presets`` instead solves the bench's bud at each ``--accuracy`` preset
+(energymin.scene.accuracy) and prints its errors against the BVP.
 """
 
 import argparse
@@ -24,7 +28,7 @@ import numpy
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from cross_validation import scene_of  # noqa: E402
-from energymin.scene import scene_from_dict, with_changes  # noqa: E402
+from energymin.scene import accuracy, scene_from_dict, with_changes  # noqa: E402
 from energymin.solvers.equilibrium import solve  # noqa: E402
 from energymin.verify.bvp import solve_scene  # noqa: E402
 
@@ -100,18 +104,37 @@ def study(name, nodes, gtol, tol):
     return err
 
 
+def presets(tol):
+    """The bench's bud (examples/bud) at each --accuracy preset against the BVP."""
+    scene = scene_named("bud_0.013")
+    fine = with_changes(scene, {"mesh.nodes": 1600, "solver.gtol": 1e-9})
+    ref = solve_scene(fine, tol=tol, eq=solve(fine))
+    print(f"\nBVP (tol {tol:g}): energy {ref.energy['total']:.8g} pN nm, pole height {ref.pole_height:.8g} nm\n")
+    print("| preset | nodes | gtol | energy error | pole error | iterations | converged |")
+    print("|---|---|---|---|---|---|---|")
+    for target in sorted(accuracy.PRESETS, reverse=True):
+        sc = accuracy.apply(scene, target)
+        eq = solve(sc)
+        print(f"| {target:g} | {sc.mesh.nodes} | {sc.solver.gtol:g} | {eq.energy['total'] / ref.energy['total'] - 1:+.3e} "
+              f"| {eq.pole_height / ref.pole_height - 1:+.3e} | {eq.iterations} | {'yes' if eq.converged else 'NO'} |")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default=DEFAULT_SCENES)
     ap.add_argument("--nodes", default="100,200,400,800,1600")
     ap.add_argument("--gtol", type=float, default=1e-9)
     ap.add_argument("--tol", type=float, default=1e-8)
+    ap.add_argument("--presets", action="store_true", help="the bud at the --accuracy presets")
     args = ap.parse_args(argv)
     nodes = [int(v) for v in args.nodes.split(",")]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=Path(__file__).parent).stdout.strip()
     print(f"# {' '.join(['python benchmarks/coat_convergence.py'] + (argv if argv is not None else sys.argv[1:]))}")
     print(f"# {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, commit {commit}")
+    if args.presets:
+        presets(args.tol)
+        return
     for name in args.scenes.split(","):
         study(name, nodes, args.gtol, args.tol)
 

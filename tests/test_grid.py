@@ -142,8 +142,8 @@ def _assert_clean_second_order(errors):
 
 
 def test_sharp_coat_edge_bud_converges_at_second_order_against_the_bvp():
-    """100, 200, 400 nodes (measured: energy -4.42e-3, -1.11e-3, -2.83e-4, orders 1.99, 1.97; pole
-    -3.46e-3, -8.74e-4, -2.23e-4, orders 1.99, 1.97; benchmarks/coat_convergence.py)."""
+    """100, 200, 400 nodes (measured: energy -4.19e-3, -1.12e-3, -2.83e-4, orders 1.90, 1.98; pole
+    -3.16e-3, -8.71e-4, -2.23e-4, orders 1.86, 1.97; benchmarks/coat_convergence.py)."""
     _assert_clean_second_order(_errors(scene_from_dict(SHARP_BUD), (100, 200, 400)))
 
 
@@ -152,6 +152,7 @@ def test_sharp_coat_edge_bud_converges_at_second_order_against_the_bvp():
                                             "curvature": {"value": 0.013, "area": 50265.0}}],
                          ids=["sharp edge", "examples/bud"])
 def test_coat_bud_converges_at_second_order_to_800_nodes(bud):
-    """200, 400, 800 nodes.  Before the edge share the sharp bud's pole height fell at orders 1.94
-    and 1.37 here; measured now 1.97, 1.99 (sharp) and 1.99, 2.02 (examples/bud)."""
+    """200, 400, 800 nodes.  Before the edge share the sharp bud's pole height fell at orders 1.93
+    and 1.38 here; measured now 1.97, 2.05 (sharp) and 1.98, 1.98 (examples/bud; energies 1.98 to
+    2.00), docs/accuracy.md "Coat buds"."""
     _assert_clean_second_order(_errors(scene_from_dict(bud), (200, 400, 800)))

@@ -7,7 +7,8 @@ bleb with linkers, coat bud; docs/accuracy.md has the measurements, the
 command that made them and the times):
 
 * 1% (``0.01``): 100 nodes, ``solver.gtol`` 1e-4. Worst measured error
-  -0.44% (the coat bud's energy); the bud at 50 nodes was -1.06%.
+  -0.44% (the coat bud's energy; -0.41% since the coat edge has its own
+  share of the nodes, docs/accuracy.md); the bud at 50 nodes was -1.06%.
 * 0.1% (``0.001``): 400 nodes, ``solver.gtol`` 1e-6. Worst +0.086% (the
   tether force, whose 0.08% floor is the fixed-area patch's bent-edge
   correction, docs/model.md); at 200 nodes the bud's energy was -0.12%.
