@@ -117,15 +117,24 @@ class Profile:
     area : (...,), total area, nm^2
     volume : (...,), volume between the surface and z = 0, nm^3
     excess_area : (...,), area - pi r_edge^2, nm^2
+
+    ``r``, ``z`` and ``a_node`` may be given instead (keywords of the same
+    names, shapes as above): they are then taken as they are, not summed
+    from the segments, and ``pole_height`` is ``z[..., 0]``.
     """
 
-    def __init__(self, psi, lengths, closed=False, psi_end=0.0, r=None):
+    def __init__(self, psi, lengths, closed=False, psi_end=0.0, r=None, z=None, a_node=None):
         self.psi = psi
         self.lengths = lengths
         self.closed = closed
         self.psi_end = psi_end
-        if r is not None:
-            self.__dict__["r"] = r
+        # Node quantities given instead of summed from the segments (the
+        # lifted energy of :mod:`energymin.solvers.reduced_hessian`, where
+        # they are unknowns of their own): everything downstream reads them.
+        for name, value in (("r", r), ("z", z), ("a_node", a_node)):
+            if value is not None:
+                self.__dict__[name] = value
+        self._z_given = z is not None
 
     @property
     def n(self):
@@ -148,6 +157,8 @@ class Profile:
 
     @cached_property
     def pole_height(self):
+        if self._z_given:
+            return self.z[..., 0]
         return -np.sum(self.dz, axis=-1)
 
     @cached_property

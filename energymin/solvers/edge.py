@@ -93,6 +93,12 @@ class ClampedProblem(Problem):
     def profile(self, x):
         return profile_for_radius(x, self.dt, self.edge_radius)
 
+    @property
+    def scale_condition(self):
+        """``("edge_radius", R)``: the edge node sits at radius R (nm); see
+        :attr:`Problem.scale_condition <energymin.solvers.problem.Problem.scale_condition>`."""
+        return ("edge_radius", float(self.edge_radius))
+
     def _lengths(self, x):
         """Segment lengths ((n,), nm), inf where the profile cannot reach R."""
         span = float(numpy.sum(self.dt * numpy.cos(x)))

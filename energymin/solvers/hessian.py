@@ -6,23 +6,31 @@ runs one backward pass of the gradient per unknown: n traced passes of
 the size of its arrays.  The arrays of one profile are tiny (n + 1 numbers),
 so what costs is the number of traced passes, not their width.
 
-:func:`hessian` therefore takes central differences of the *exact* autograd
-gradient, with all 2 n perturbed copies of the unknowns in one batched
-evaluation (or forward differences, n + 1 copies, half the cost, which the
-minimisers use): the profile and the terms broadcast over a leading batch axis
+:func:`hessian` offers two ways round that.
+
+``scheme="structured"`` (what the minimisers use):
+:func:`energymin.solvers.reduced_hessian.structured_hessian`, exact to
+rounding.  The Hessian in the segment angles is dense (heights and radii
+are cumulative sums of the angles, and the length scale couples them all),
+but the Hessian of the Lagrangian of the energy lifted to the angles, the
+node geometry and the length scale is banded: colouring its columns gets
+all of it from 21 Hessian-vector products in one batched trace whatever n,
+and the reduced Hessian Z^T W Z follows in O(n^2) (see that module).
+
+``scheme="central"`` or ``"forward"``: finite differences of the *exact*
+autograd gradient, with all 2 n (central) or n + 1 (forward) perturbed
+copies of the unknowns in one batched evaluation: the profile and the
+terms broadcast over a leading batch axis
 (:mod:`energymin.physics.profile`), ``problem.energy`` of a (K, n) array is
 (K,), and one ``grad`` of the sum gives all K gradients in one trace.
 Column j is (g(x + h e_j) - g(x - h e_j)) / (2 h); the result is
 symmetrised.  The batch is cut into chunks of at most :data:`MAX_ELEMENTS`
-numbers per array, so memory stays bounded; beyond
-:data:`MAX_DENSE` unknowns a dense Hessian
-is not offered.
+numbers per array, so memory stays bounded; its cost grows like n^2
+(a batch of n copies of n unknowns).
 
-The Hessian in the segment angles is dense (heights and radii are
-cumulative sums of the angles), so colouring Hessian-vector products would
-not save passes.
+Beyond :data:`MAX_DENSE` unknowns a dense Hessian is not offered.
 
-:func:`check_hessian` compares it with autograd's exact Hessian, like
+:func:`check_hessian` compares either with autograd's exact Hessian, like
 :func:`energymin.solvers.minimizer.check_gradient` for the gradient, and
 :func:`modified_cholesky` makes it positive definite for a Newton step or a
 preconditioner (Nocedal & Wright, Numerical Optimization, 2nd ed.,
@@ -36,7 +44,13 @@ from autograd import grad
 from autograd import hessian as _exact_hessian
 from scipy.linalg import cholesky, LinAlgError
 
-__all__ = ["hessian", "check_hessian", "modified_cholesky", "STEP", "FORWARD_STEP", "MAX_ELEMENTS", "MAX_DENSE"]
+from energymin.solvers.reduced_hessian import structured_hessian
+
+__all__ = ["hessian", "check_hessian", "modified_cholesky", "SCHEMES", "STEP", "FORWARD_STEP", "MAX_ELEMENTS",
+           "MAX_DENSE"]
+
+#: The ways :func:`hessian` takes the Hessian.
+SCHEMES = ("central", "forward", "structured")
 
 #: Largest number of unknowns for a dense Hessian or its factorisation
 #: (O(n^2) memory, O(n^3) work); beyond it the preconditioner uses the
@@ -68,26 +82,32 @@ def _batched_gradient(problem):
 
 
 def hessian(problem, x, step=None, symmetrise=True, scheme="central"):
-    """The Hessian of ``problem.energy`` at ``x`` by finite differences of its exact gradient.
+    """The Hessian of ``problem.energy`` at ``x``: finite differences of its exact gradient, or structured.
 
     Parameters
     ----------
     problem : Problem
         Any problem whose ``energy`` broadcasts over a leading batch axis
         (:class:`~energymin.solvers.problem.Problem`,
-        :class:`~energymin.solvers.edge.ClampedProblem`).
+        :class:`~energymin.solvers.edge.ClampedProblem`); for
+        ``scheme="structured"`` also one with ``energy_of_profile`` and
+        ``scale_condition`` (both of those).
     x : (n,) float
         Segment angles, rad.
     step : float or None
         Finite-difference step h, rad (> 0); default :data:`STEP` for
-        central differences, :data:`FORWARD_STEP` for forward ones.
+        central differences, :data:`FORWARD_STEP` for forward ones; None
+        for the structured scheme, which takes no step.
     symmetrise : bool
         Return (H + H^T) / 2 (default); False returns the differences as
-        they are (row j the difference of the gradients in psi_j).
-    scheme : {"central", "forward"}
-        Central differences (2 n gradients, error O(h^2)) or forward
+        they are (row j the difference of the gradients in psi_j).  The
+        structured Hessian is always symmetric.
+    scheme : {"central", "forward", "structured"}
+        Central differences (2 n gradients, error O(h^2)), forward
         differences from the gradient at x (n + 1 gradients, half the cost,
-        error O(h)).
+        error O(h)), or the exact reduced Hessian of
+        :func:`~energymin.solvers.reduced_hessian.structured_hessian`
+        (21 Hessian-vector products of the lifted energy in one trace).
 
     Returns
     -------
@@ -107,8 +127,12 @@ def hessian(problem, x, step=None, symmetrise=True, scheme="central"):
         raise ValueError(f"hessian: x must be one profile's angles, shape (n,) (got {x.shape})")
     if n > MAX_DENSE:
         raise ValueError(f"hessian: at most MAX_DENSE = {MAX_DENSE} unknowns for a dense Hessian (got {n})")
-    if scheme not in ("central", "forward"):
-        raise ValueError(f"hessian: scheme must be 'central' or 'forward' (got {scheme!r})")
+    if scheme not in SCHEMES:
+        raise ValueError(f"hessian: scheme must be one of {', '.join(SCHEMES)} (got {scheme!r})")
+    if scheme == "structured":
+        if step is not None:
+            raise ValueError(f"hessian: the structured scheme takes no step (got step={step!r})")
+        return structured_hessian(problem, x)
     if step is None:
         step = STEP if scheme == "central" else FORWARD_STEP
     if not step > 0:
@@ -140,21 +164,21 @@ def check_hessian(problem, x, step=None, rtol=1e-6, scheme="central"):
         Finite-difference step of :func:`hessian`, rad (default: its own).
     rtol : float
         Allowed error relative to the largest exact entry.
-    scheme : {"central", "forward"}
-        The differences of :func:`hessian`.
+    scheme : {"central", "forward", "structured"}
+        The scheme of :func:`hessian`.
 
     Returns
     -------
     agrees : bool
         ``max_error <= rtol``.
     max_error : float
-        max_ij |H_fd - H_exact| / max_ij |H_exact|.
+        max_ij |H - H_exact| / max_ij |H_exact|.
     """
     x = numpy.asarray(x, float)
     exact = numpy.asarray(_exact_hessian(problem.energy)(x))
-    fd = hessian(problem, x, step, scheme=scheme)
+    H = hessian(problem, x, step, scheme=scheme)
     denom = max(float(numpy.max(numpy.abs(exact))), 1e-300)
-    err = float(numpy.max(numpy.abs(fd - exact)) / denom)
+    err = float(numpy.max(numpy.abs(H - exact)) / denom)
     return bool(err <= rtol), err
 
 

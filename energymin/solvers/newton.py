@@ -1,9 +1,9 @@
-"""Newton's method with the batched finite-difference Hessian and a backtracking line search.
+"""Newton's method with the structured exact Hessian and a backtracking line search.
 
 Each iteration takes the Hessian of :func:`energymin.solvers.hessian.hessian`
-(forward differences of the exact gradient: one batched trace of n + 1
-gradients; half the cost of central ones, measured to halve Newton's time
-on the 400-node tether, bud and bleb with the same iterations), makes it positive definite by
+with ``scheme="structured"`` (exact, from 21 Hessian-vector products of the
+lifted energy in one batched trace:
+:mod:`energymin.solvers.reduced_hessian`), makes it positive definite by
 :func:`~energymin.solvers.hessian.modified_cholesky` (H + tau D, D the
 bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  The step
 length is backtracked from 1 by halving until the point is admissible
@@ -174,7 +174,7 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
                     if measure * REUSE_GAIN <= before or measure <= gtol or nit >= maxiter:
                         continue
                 memory.forget()
-            H = hessian(problem, x, scheme="forward")
+            H = hessian(problem, x, scheme="structured")
             L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
             nhess += 1
             if L is None:

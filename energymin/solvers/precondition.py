@@ -20,8 +20,8 @@ has an estimate, or the factorisation fails, the Hessian diagonal estimate
 instead.
 
 ``kind="hessian"`` uses the problem's own Hessian instead
-(:func:`energymin.solvers.hessian.hessian` with ``scheme="forward"``:
-forward differences of the exact gradient, n + 1 of them in one batched
+(:func:`energymin.solvers.hessian.hessian` with ``scheme="structured"``:
+exact, from 21 Hessian-vector products of the lifted energy in one batched
 trace), made positive definite by adding a multiple of the
 Hessian diagonal estimate (:func:`energymin.solvers.hessian.modified_cholesky`);
 the minimiser refreshes it, like the Gauss-Newton estimate, at each
@@ -87,7 +87,7 @@ class Preconditioner:
     kind : str
         The change of variables in use ("gauss-newton", "hessian" or "diagonal").
     hessians : int
-        Finite-difference Hessians taken (0 or 1).
+        Hessians taken (0 or 1).
     """
 
     def __init__(self, problem, x0, kind="gauss-newton", memory=None):
@@ -99,7 +99,7 @@ class Preconditioner:
             L = None if memory is None else memory.get(problem.dt)
             if L is None:
                 self.hessians = 1
-                L, _ = modified_cholesky(hessian(problem, self.x0, scheme="forward"),
+                L, _ = modified_cholesky(hessian(problem, self.x0, scheme="structured"),
                                          problem.hessian_diagonal(self.x0))
                 if L is not None and memory is not None:
                     memory.put(problem.dt, L)

@@ -68,11 +68,25 @@ class Problem:
         would (:func:`energymin.solvers.hessian.hessian` uses one batched
         trace for the n + 1 gradients of a forward-difference Hessian).
         """
-        p = self.profile(x)
+        return self.energy_of_profile(self.profile(x))
+
+    def energy_of_profile(self, profile):
+        """The sum of the terms on a :class:`~energymin.physics.profile.Profile`, pN nm
+        (float, or (...,) for a batch; autograd-differentiable)."""
         total = 0.0
         for fn in self.terms.values():
-            total = total + fn(p)
+            total = total + fn(profile)
         return total
+
+    @property
+    def scale_condition(self):
+        """The condition that sets the length scale L of the segments (lengths L dt).
+
+        ``("area", A)``: the profile's area is A (nm^2).  Read by the
+        structured Hessian (:mod:`energymin.solvers.reduced_hessian`), which
+        writes the geometry as local constraints and this one.
+        """
+        return ("area", float(self.area))
 
     def breakdown(self, x):
         """Energy of each term and their total, pN nm, as plain floats."""
