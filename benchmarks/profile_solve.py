@@ -1,7 +1,7 @@
 """Where the time of a solve goes: autograd, numpy, scipy, energymin.
 
     python benchmarks/profile_solve.py [--nodes 100] [--problems tether,bleb,bud,small_force]
-    python benchmarks/profile_solve.py --hessian 100,200,400,800 [--problems tether,bud]
+    python benchmarks/profile_solve.py --hessian 100,400,800,1200 [--problems tether,bud] [--schemes forward,structured]
     python benchmarks/profile_solve.py --steps 40 [--problems tether,bleb,bud,small_force] [--scheme forward]
 
 For each bench problem: the wall time of a fresh solve (median of 5), its
@@ -14,11 +14,13 @@ called from any of them), scipy (L-BFGS-B and linear algebra), energymin.
 The profiler slows Python calls down, so its shares are indicative; the
 per-evaluation times are measured without it.
 
-With ``--hessian N,..``: the cost of one finite-difference Hessian
-(:func:`energymin.solvers.hessian.hessian`, one batched trace of 2n
-gradients) at the solution of each problem at each node count, against one
-value_and_grad there (medians of repeated calls), and of autograd's exact
-Hessian (reverse over reverse) up to 200 nodes.  With ``--steps N``: the
+With ``--hessian N,..``: the cost of one Hessian of each ``--schemes``
+(:func:`energymin.solvers.hessian.hessian`: central or forward finite
+differences, one batched trace of 2n or n + 1 gradients, or the structured
+exact one) at the solution of each problem at each node count, against one
+value_and_grad there (medians; the schemes' calls interleaved round by
+round), and of autograd's exact Hessian (reverse over reverse) up to 200
+nodes, with each scheme's error against it.  With ``--steps N``: the
 largest error of the finite-difference Hessian, relative to the largest
 entry of autograd's exact one, against its step, at each problem's N-node
 solution (the choice of :data:`energymin.solvers.hessian.STEP`).
@@ -100,22 +102,30 @@ def profile_problem(name, nodes):
     }
 
 
-def hessian_cost(name, nodes, repeats=7):
-    """ms per value_and_grad, per batched finite-difference Hessian and (n <= 200) per exact autograd Hessian."""
+def hessian_cost(name, nodes, repeats=7, schemes=("central", "forward", "structured")):
+    """ms per value_and_grad, per Hessian of each scheme (calls interleaved, medians) and (n <= 200) per exact
+    autograd Hessian, with each scheme's largest error against it relative to its largest entry."""
     import autograd  # lazy: only this mode uses them
+    import numpy
     from energymin.solvers.hessian import hessian
 
     eq = solve(PROBLEMS[name].scene(nodes))
     prob, x = eq.problem, eq.x
     vg = value_and_grad(prob.energy)
     t_vg = _median_time(lambda: vg(x), 50)
-    t_h = _median_time(lambda: hessian(prob, x), repeats)
-    t_f = _median_time(lambda: hessian(prob, x, scheme="forward"), repeats)
-    t_exact = None
+    times = {s: [] for s in schemes}
+    for _ in range(repeats):  # one call of each scheme per round: the load is shared
+        for s in schemes:
+            times[s].append(time_calls(lambda: hessian(prob, x, scheme=s), 1)[0][0])
+    t_exact, errors = None, {}
     if x.size <= 200:
-        exact = autograd.hessian(prob.energy)
-        t_exact = _median_time(lambda: exact(x), 3)
-    return {"problem": name, "nodes": nodes, "vg_ms": 1e3 * t_vg, "hessian_ms": 1e3 * t_h, "forward_ms": 1e3 * t_f,
+        exact_of = autograd.hessian(prob.energy)
+        t_exact = _median_time(lambda: exact_of(x), 3)
+        exact = numpy.asarray(exact_of(x))
+        errors = {s: float(numpy.max(numpy.abs(hessian(prob, x, scheme=s) - exact)) / numpy.max(numpy.abs(exact)))
+                  for s in schemes}
+    return {"problem": name, "nodes": nodes, "vg_ms": 1e3 * t_vg,
+            "ms": {s: 1e3 * statistics.median(t) for s, t in times.items()}, "errors": errors,
             "exact_ms": None if t_exact is None else 1e3 * t_exact}
 
 
@@ -140,6 +150,8 @@ def main(argv=None):
     ap.add_argument("--hessian", default="", help="node counts: time the finite-difference Hessian instead")
     ap.add_argument("--steps", type=int, default=0, help="nodes: error of the finite-difference Hessian by step")
     ap.add_argument("--scheme", default="central", choices=("central", "forward"), help="differences of --steps")
+    ap.add_argument("--schemes", default="central,forward,structured", help="Hessian schemes of --hessian")
+    ap.add_argument("--repeats", type=int, default=7, help="rounds of --hessian (one call of each scheme a round)")
     args = ap.parse_args(argv)
     if args.steps:
         for i, p in enumerate(args.problems.split(",")):
@@ -150,15 +162,17 @@ def main(argv=None):
             print(f"| {p} | {args.steps} | " + " | ".join(f"{e:.1e}" for e in errors.values()) + " |", flush=True)
         return
     if args.hessian:
-        print("| problem | nodes | value_and_grad (ms) | batched FD Hessian (ms) | Hessian / value_and_grad | "
-              "forward-difference Hessian (ms) | exact autograd Hessian (ms) |")
-        print("|---|---:|---:|---:|---:|---:|---:|")
+        schemes = args.schemes.split(",")
+        print("| problem | nodes | value_and_grad (ms) | " + " | ".join(f"{s} Hessian (ms, gradients)" for s in schemes)
+              + " | exact autograd Hessian (ms) | " + " | ".join(f"{s} error" for s in schemes) + " |")
+        print("|---|---:|---:|" + "---:|" * (2 * len(schemes) + 1))
         for p in args.problems.split(","):
             for n in (int(v) for v in args.hessian.split(",")):
-                r = hessian_cost(p, n)
+                r = hessian_cost(p, n, args.repeats, schemes)
                 exact = "" if r["exact_ms"] is None else f"{r['exact_ms']:.0f}"
-                print(f"| {p} | {n} | {r['vg_ms']:.2f} | {r['hessian_ms']:.1f} | {r['hessian_ms'] / r['vg_ms']:.1f} | "
-                      f"{r['forward_ms']:.1f} | {exact} |", flush=True)
+                cost = " | ".join(f"{r['ms'][s]:.1f} ({r['ms'][s] / r['vg_ms']:.1f})" for s in schemes)
+                errors = " | ".join(f"{r['errors'][s]:.1e}" if s in r["errors"] else "" for s in schemes)
+                print(f"| {p} | {n} | {r['vg_ms']:.2f} | {cost} | {exact} | {errors} |", flush=True)
         return
     rows = [profile_problem(p, args.nodes) for p in args.problems.split(",")]
     cats = ["autograd", "C builtins", "numpy", "scipy", "energymin", "other Python"]

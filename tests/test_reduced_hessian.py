@@ -16,7 +16,7 @@
 import numpy as np
 import pytest
 from autograd import hessian as exact_hessian
-from autograd import jacobian, value_and_grad
+from autograd import grad, jacobian, value_and_grad
 
 import autograd.numpy as anp
 from energymin.physics.fields import CoatStep, MaterialField
@@ -24,8 +24,8 @@ from energymin.physics.terms import bending, force, linkers, pressure, tension
 from energymin.solvers.edge import ClampedProblem
 from energymin.solvers.hessian import check_hessian, hessian
 from energymin.solvers.problem import Problem
-from energymin.solvers.reduced_hessian import (BAND, ConstraintJacobian, LiftedEnergy, lagrangian_hessian,
-                                               multipliers, structured_hessian)
+from energymin.solvers.reduced_hessian import (BAND, ConstraintJacobian, LiftedEnergy, coloured_products,
+                                               lagrangian_hessian, multipliers, structured_hessian)
 from test_hessian import AREA, KAPPA, KINDS, dist, material_field, problem_of, smooth_angles
 
 #: Rounding: the structured Hessian is exact, measured within 2e-15 of the
@@ -68,9 +68,9 @@ def test_reduced_gradient_from_the_multipliers_is_autograds_gradient(kind):
     prob = problem_of(kind, dt, x)
     lifted = LiftedEnergy(prob)
     y = lifted.lift(x)
-    _, g, value, _ = multipliers(lifted, y)
+    _, g, _ = multipliers(lifted, y)
     e, g_exact = value_and_grad(prob.energy)(x)
-    assert abs(value - e) <= 1e-13 * abs(e)
+    assert abs(lifted.energy(y) - e) <= 1e-13 * abs(e)
     assert relative(g, g_exact) <= EXACT
 
 
@@ -123,7 +123,7 @@ def test_the_band_of_the_lagrangian_is_band_nodes_wide(clamped):
     prob, x = full_scene(14, seed=4, clamped=clamped)
     lifted = LiftedEnergy(prob)
     y = lifted.lift(x)
-    lam, _, _, _ = multipliers(lifted, y)
+    lam, _, _ = multipliers(lifted, y)
     W = _exact_lagrangian_hessian(lifted, y, lam)
     distance = np.abs(lifted.node[:, None] - lifted.node[None, :])
     # each entry against the largest of its block of kinds (psi, R, Z, A, L): the units differ
@@ -136,6 +136,8 @@ def test_the_band_of_the_lagrangian_is_band_nodes_wide(clamped):
     assert np.max(inner[distance == BAND]) >= 1e-3
     coloured = lagrangian_hessian(lifted, y, lam).toarray()
     assert np.max(np.abs(coloured - W) / scale) <= 1e-12
+    # the gradient read from the trace of the products is F's
+    assert np.allclose(coloured_products(lifted, y)[0], grad(lifted.energy)(y), rtol=1e-14, atol=0)
 
 
 def test_a_band_too_narrow_gives_a_wrong_hessian():

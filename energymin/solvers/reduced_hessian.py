@@ -44,9 +44,11 @@ pattern against autograd's exact Hessian of Lag, and that a band of 1 gets
 W wrong).  Unknowns of one kind whose nodes agree modulo 2 BAND + 1 never
 share a row of W, so the sum of their unit vectors (a *colour*) gives all
 their columns at once: 4 (2 BAND + 1) colours and L alone, 21 products
-W v.  All 21 are exact Hessian-vector products (reverse over reverse) of
-one batched trace of 21 copies of the lifted unknowns, whatever n; the L
-row is the L column by symmetry.
+W v.  F's part of all 21 is exact Hessian-vector products (forward over
+reverse, :func:`autograd.make_jvp` of the gradient) of one batched trace of
+21 copies of the lifted unknowns, whatever n; the L row is the L column by
+symmetry; the constraints' part, lambda . d^2 c, is in closed form (entries
+psi_i psi_i, psi_i L and R_i L only).
 
 *Assembly* in O(n^2 BAND): G = W Z is a sparse times a dense product, and
 Z^T W Z = G_psi + U^T G_u with U^T G_u = -(dc/dpsi)^T (dc/du)^-T G_u, a
@@ -55,12 +57,13 @@ transposed solve (cumulative sums) of the n columns of G_u.
 
 import autograd.numpy as anp
 import numpy
-from autograd import grad, value_and_grad
+from autograd import grad, make_jvp
 from scipy.sparse import coo_matrix
 
 from energymin.physics.profile import Profile, zero_column
 
-__all__ = ["LiftedEnergy", "ConstraintJacobian", "structured_hessian", "multipliers", "lagrangian_hessian", "BAND"]
+__all__ = ["LiftedEnergy", "ConstraintJacobian", "structured_hessian", "coloured_products", "multipliers",
+           "lagrangian_hessian", "BAND"]
 
 #: Half-width, in node index, of the band of the Lagrangian's Hessian
 #: outside the row and column of L (derived in the module docstring,
@@ -134,9 +137,22 @@ class LiftedEnergy:
         return numpy.concatenate([x, r[1:], z[:-1], a[1:], [scale]])
 
 
-def _reverse_cumsum(x):
-    """sum_{k >= i} x_k along the first axis."""
-    return numpy.cumsum(x[::-1], axis=0)[::-1]
+def _cumsum_rows(x, out, reverse=False):
+    """Cumulative sums of the rows of ``x`` ((n, k)) into ``out`` (from the last row if ``reverse``).
+
+    Row by row (each row one vectorised add): on (800, 800) arrays 1.3 ms
+    against 3 to 7 ms for ``numpy.cumsum(axis=0)``, 2.5 against 14 to 20 ms
+    at 1200 (plain numpy, not differentiated).
+    """
+    order = range(x.shape[0] - 1, -1, -1) if reverse else range(x.shape[0])
+    previous = None
+    for i in order:
+        if previous is None:
+            out[i] = x[i]
+        else:
+            numpy.add(out[previous], x[i], out=out[i])
+        previous = i
+    return out
 
 
 class ConstraintJacobian:
@@ -174,50 +190,61 @@ class ConstraintJacobian:
         b = numpy.asarray(b, float)
         return b.reshape(b.shape[0], -1), b.ndim == 1
 
+    def _sweep(self, b, out):
+        """The R, Z and A rows of (dc/du) v = b solved at v_L = 0, into ``out[:3n]``."""
+        n = self.n
+        r, z, a = out[:n], out[n:2 * n], out[2 * n:3 * n]
+        _cumsum_rows(b[:n], r)  # R_1..R_n
+        _cumsum_rows(b[n:2 * n], z, reverse=True)
+        numpy.negative(z, out=z)  # Z_i = -sum_{k >= i} b_k (Z_n = 0)
+        ring = r.copy()  # R_i + R_i+1 of segment i (R_0 = 0)
+        ring[1:] += r[:-1]
+        ring *= numpy.pi * self.lengths[:, None]
+        ring += b[2 * n:3 * n]
+        _cumsum_rows(ring, a)  # A_1..A_n
+        return out
+
+    def _sweep_transposed(self, f, out):
+        """The R, Z and A columns of (dc/du)^T w = f solved at w_end = 0, into ``out[:3n]``."""
+        n = self.n
+        w_r, w_z, w_a = out[:n], out[n:2 * n], out[2 * n:3 * n]
+        _cumsum_rows(f[n:2 * n], w_z)
+        numpy.negative(w_z, out=w_z)
+        _cumsum_rows(f[2 * n:3 * n], w_a, reverse=True)
+        lw = numpy.pi * self.lengths[:, None] * w_a  # segment i's A row seen from R_i and R_i+1
+        lw += f[:n]
+        lw[:-1] += numpy.pi * self.lengths[1:, None] * w_a[1:]
+        _cumsum_rows(lw, w_r, reverse=True)
+        return out
+
     def solve(self, b):
         """v with (dc/du) v = b; b (3n+1,) or (3n+1, k)."""
         n = self.n
         b, vector = self._columns(b)
-        col = (slice(None), None)
-
-        def sweep(b_r, b_z, b_a, unit):
-            r = numpy.cumsum(b_r + unit * self.alpha[col], axis=0)  # R_1..R_n
-            r_full = numpy.concatenate([numpy.zeros((1, r.shape[1])), r])
-            z = -_reverse_cumsum(b_z + unit * self.beta[col])  # Z_0..Z_{n-1}
-            a = numpy.cumsum(b_a + numpy.pi * self.lengths[col] * (r_full[:-1] + r_full[1:])
-                             + unit * self.gamma[col], axis=0)  # A_1..A_n
-            return r, z, a
-
-        given = sweep(b[:n], b[n:2 * n], b[2 * n:3 * n], 0.0)
-        zero = numpy.zeros((n, 1))
-        per_l = sweep(zero, zero, zero, 1.0)
-        end = 2 if self.area_condition else 0  # A_n or R_n
-        v_l = (b[3 * n] - given[end][-1]) / per_l[end][-1]
-        v = numpy.concatenate([g + p * v_l for g, p in zip(given, per_l)] + [v_l[None, :]])
+        v = self._sweep(b, numpy.empty_like(b))
+        # the sweep per unit v_L is that of the L column's right-hand side
+        per_l = self._sweep(numpy.concatenate([self.alpha, self.beta, self.gamma, [0.0]])[:, None],
+                            numpy.empty((3 * n + 1, 1)))
+        end = 3 * n - 1 if self.area_condition else n - 1  # A_n or R_n
+        v_l = (b[3 * n] - v[end]) / per_l[end]
+        v[:3 * n] += per_l[:3 * n] * v_l[None, :]
+        v[3 * n] = v_l
         return v[:, 0] if vector else v
 
     def solve_transposed(self, f):
         """w with (dc/du)^T w = f; f (3n+1,) or (3n+1, k)."""
         n = self.n
         f, vector = self._columns(f)
-        col = (slice(None), None)
+        w = self._sweep_transposed(f, numpy.empty_like(f))
+        # per unit w_end: the condition's unknown (A_n or R_n) carries -1
+        unit = numpy.zeros((3 * n + 1, 1))
+        unit[3 * n - 1 if self.area_condition else n - 1] = -1.0
+        per_end = self._sweep_transposed(unit, numpy.empty((3 * n + 1, 1)))
+        dl = numpy.concatenate([self.alpha, self.beta, self.gamma])  # -(dc/dL) of the rows
 
-        def sweep(f_r, f_z, f_a, end):
-            w_z = -numpy.cumsum(f_z, axis=0)
-            w_a = _reverse_cumsum(f_a) - (end if self.area_condition else 0.0)
-            lw = numpy.pi * self.lengths[col] * w_a
-            s = f_r + lw + numpy.concatenate([lw[1:], numpy.zeros((1, lw.shape[1]))])
-            w_r = _reverse_cumsum(s) - (0.0 if self.area_condition else end)
-            return w_r, w_z, w_a
-
-        def l_row(w):  # (dc/dL)^T w
-            return -(self.alpha @ w[0] + self.beta @ w[1] + self.gamma @ w[2])
-
-        given = sweep(f[:n], f[n:2 * n], f[2 * n:3 * n], 0.0)
-        zero = numpy.zeros((n, 1))
-        per_end = sweep(zero, zero, zero, 1.0)
-        w_end = (f[3 * n] - l_row(given)) / l_row(per_end)
-        w = numpy.concatenate([g + p * w_end for g, p in zip(given, per_end)] + [w_end[None, :]])
+        w_end = (f[3 * n] + dl @ w[:3 * n]) / (-dl @ per_end[:3 * n])
+        w[:3 * n] += per_end[:3 * n] * w_end[None, :]
+        w[3 * n] = w_end
         return w[:, 0] if vector else w
 
     def psi_columns(self):
@@ -233,7 +260,38 @@ class ConstraintJacobian:
         return self.psi_r[:, None] * w[:n] + self.psi_z[:, None] * w[n:2 * n]
 
 
-def multipliers(lifted, y):
+def coloured_products(lifted, y, band=BAND):
+    """dF/dy and the coloured Hessian-vector products of F at ``y``, from one batched trace.
+
+    Parameters
+    ----------
+    lifted : LiftedEnergy
+    y : (m,) float
+    band : int
+        Half-width of the band (node index): unknowns of one kind whose
+        nodes agree modulo 2 band + 1 share a colour; L has its own.
+
+    Returns
+    -------
+    gradient : (m,) float
+        dF/dy.
+    products : (4 (2 band + 1) + 1, m) float
+        Row k: the Hessian of F times the unit vectors of colour k summed.
+    colour : (m,) int
+        The colour of each unknown (L last).
+    """
+    m, colours = lifted.size, 2 * band + 1
+    colour = numpy.append(lifted.kind * colours + lifted.node % colours, _KINDS * colours)
+    seeds = numpy.zeros((_KINDS * colours + 1, m))
+    seeds[colour, numpy.arange(m)] = 1.0
+    gradient_of = grad(lambda Y: anp.sum(lifted.energy(Y)))
+    # forward over reverse: the gradients of the copies and their derivatives along the seeds, in one
+    # pass (10 to 20% less than reverse over reverse at 100 nodes, measured on the tether and the bud)
+    gradients, products = make_jvp(gradient_of)(numpy.tile(y, (seeds.shape[0], 1)))(seeds)
+    return numpy.asarray(gradients[0]), numpy.asarray(products), colour
+
+
+def multipliers(lifted, y, gradient=None):
     """The multipliers of the geometry and the reduced gradient at the lifted point ``y``.
 
     Parameters
@@ -241,54 +299,68 @@ def multipliers(lifted, y):
     lifted : LiftedEnergy
     y : (m,) float
         Lifted unknowns with c(y) = 0 (:meth:`LiftedEnergy.lift`).
+    gradient : (m,) float or None
+        dF/dy if known (:func:`coloured_products`); else taken here.
 
     Returns
     -------
     lam : (3n+1,) float
         lambda of (dc/du)^T lambda = -dF/du.
-    gradient : (n,) float
+    reduced : (n,) float
         dE/dpsi = dF/dpsi + (dc/dpsi)^T lambda, pN nm / rad.
-    energy : float
-        F(y) = E(psi), pN nm.
     jacobian : ConstraintJacobian
         dc/du and dc/dpsi at y.
     """
     n = lifted.n
-    value, dF = value_and_grad(lifted.energy)(y)
+    if gradient is None:
+        gradient = grad(lifted.energy)(y)
+    gradient = numpy.asarray(gradient)
     jacobian = ConstraintJacobian(lifted, y)
-    lam = jacobian.solve_transposed(-numpy.asarray(dF[n:]))
-    return lam, numpy.asarray(dF[:n]) + jacobian.psi_transposed(lam), float(value), jacobian
+    lam = jacobian.solve_transposed(-gradient[n:])
+    return lam, gradient[:n] + jacobian.psi_transposed(lam), jacobian
 
 
-def lagrangian_hessian(lifted, y, lam, band=BAND):
-    """The Hessian W of Lag = F + lambda . c at ``y``, from 4 (2 band + 1) + 1 coloured products.
+def _constraint_curvature(lifted, y, lam):
+    """(rows, cols, values) of sum_k lam_k d^2 c_k / dy^2: entries in psi_i psi_i, psi_i L, R_i L (both orders)."""
+    n = lifted.n
+    psi, _, _, _, scale = lifted._parts(numpy.asarray(y, float))
+    dt, L = lifted.dt, float(scale[0])
+    lam_r, lam_z, lam_a = lam[:n], lam[n:2 * n], lam[2 * n:3 * n]
+    # c_R = ... - L dt cos psi, c_Z = ... - L dt sin psi, c_A = ... - pi (R_i + R_i+1) L dt
+    psi_psi = L * dt * (lam_r * numpy.cos(psi) + lam_z * numpy.sin(psi))
+    psi_l = dt * (lam_r * numpy.sin(psi) - lam_z * numpy.cos(psi))
+    weighted = numpy.pi * dt * lam_a  # segment i adds -weighted_i to R_i L and R_i+1 L
+    r_l = -(weighted + numpy.concatenate([weighted[1:], [0.0]]))  # R_1..R_n
+    last = lifted.size - 1
+    seg = numpy.arange(n)
+    rows = numpy.concatenate([seg, seg, numpy.full(n, last), n + seg, numpy.full(n, last)])
+    cols = numpy.concatenate([seg, numpy.full(n, last), seg, numpy.full(n, last), n + seg])
+    return rows, cols, numpy.concatenate([psi_psi, psi_l, psi_l, r_l, r_l])
+
+
+def lagrangian_hessian(lifted, y, lam, band=BAND, products=None):
+    """The Hessian W of Lag = F + lambda . c at ``y``: F's from 4 (2 band + 1) + 1 coloured products,
+    the constraints' in closed form.
 
     Parameters
     ----------
     lifted : LiftedEnergy
     y : (m,) float
     lam : (3n+1,) float
-        Multipliers (held fixed).
+        Multipliers.
     band : int
         Half-width of the band outside L's row and column (node index);
         entries beyond it are taken to be zero.
+    products : (products, colour) or None
+        Those of :func:`coloured_products` at y with this band, if taken.
 
     Returns
     -------
     (m, m) scipy.sparse.csr_matrix
         W, pN nm per unit of each pair of unknowns.
     """
-    m, colours = lifted.size, 2 * band + 1
-    colour = numpy.append(lifted.kind * colours + lifted.node % colours, _KINDS * colours)  # (m,), L last
-    seeds = numpy.zeros((_KINDS * colours + 1, m))
-    seeds[colour, numpy.arange(m)] = 1.0
-
-    def lagrangian(Y):
-        return anp.sum(lifted.energy(Y) + anp.sum(lam * lifted.constraints(Y), axis=-1))
-
-    gradient = grad(lagrangian)
-    # one trace of all the copies: row k is W seeds[k]
-    products = numpy.asarray(grad(lambda Y: anp.sum(gradient(Y) * seeds))(numpy.tile(y, (seeds.shape[0], 1))))
+    m = lifted.size
+    products, colour = products if products is not None else coloured_products(lifted, y, band)[1:]
     # W[i, j] for unknowns i, j (not L) whose nodes are at most `band` apart: product colour[j], row i
     index = numpy.full((_KINDS, lifted.n + 1 + 2 * band), -1)  # [kind, node + band] -> unknown
     index[lifted.kind, lifted.node + band] = numpy.arange(m - 1)
@@ -299,10 +371,11 @@ def lagrangian_hessian(lifted, y, lam, band=BAND):
     rows, cols = rows[keep], cols[keep]
     vals = products[colour[cols], rows]
     last = m - 1  # L: its column from its own product, its row by symmetry
-    rows = numpy.concatenate([rows, numpy.arange(m), numpy.full(m - 1, last)])
-    cols = numpy.concatenate([cols, numpy.full(m, last), numpy.arange(m - 1)])
-    vals = numpy.concatenate([vals, products[-1], products[-1][:-1]])
-    W = coo_matrix((vals, (rows, cols)), shape=(m, m)).tocsr()
+    c_rows, c_cols, c_vals = _constraint_curvature(lifted, y, lam)
+    rows = numpy.concatenate([rows, numpy.arange(m), numpy.full(m - 1, last), c_rows])
+    cols = numpy.concatenate([cols, numpy.full(m, last), numpy.arange(m - 1), c_cols])
+    vals = numpy.concatenate([vals, products[-1], products[-1][:-1], c_vals])
+    W = coo_matrix((vals, (rows, cols)), shape=(m, m)).tocsr()  # duplicates are summed
     W.eliminate_zeros()  # about two thirds of the band are zeros of the stencils (not of rounding)
     return W
 
@@ -331,8 +404,9 @@ def structured_hessian(problem, x, band=BAND):
     x = numpy.asarray(x, float)
     lifted = LiftedEnergy(problem)
     y = lifted.lift(x)
-    lam, _, _, jacobian = multipliers(lifted, y)
-    W = lagrangian_hessian(lifted, y, lam, band)
+    gradient, products, colour = coloured_products(lifted, y, band)
+    lam, _, jacobian = multipliers(lifted, y, gradient)
+    W = lagrangian_hessian(lifted, y, lam, band, (products, colour))
     n = lifted.n
     U = -jacobian.solve(jacobian.psi_columns())  # (3n+1, n): du/dpsi
     G = W @ numpy.concatenate([numpy.eye(n), U])  # (m, n): W Z
