@@ -185,7 +185,7 @@ TABLES: dict = {
             KeySpec("history", "int", interval(3, 200), "", "L-BFGS memory"),
             KeySpec(
                 "method", "str", one_of("lbfgs", "trust-krylov", "newton", "lbfgs-newton"), "",
-                "minimiser: L-BFGS-B, trust-region Newton-Krylov, Newton with the batched Hessian, or L-BFGS"
+                "minimiser: L-BFGS-B, trust-region Newton-Krylov, Newton with the structured exact Hessian, or L-BFGS"
                 " then a Newton polish",
             ),
             KeySpec(

@@ -98,7 +98,7 @@ class Equilibrium:
     hessian_products : int
         Hessian-vector products (``solver.method = "trust-krylov"`` only).
     hessians : int
-        Dense finite-difference Hessians (``solver.method = "newton"`` or
+        Dense Hessians (``solver.method = "newton"`` or
         ``"lbfgs-newton"``, ``solver.precondition = "hessian"``).
     hessian_memory : HessianMemory or None
         The last modified-Hessian factor of the solve, for a warm start's

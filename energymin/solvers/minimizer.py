@@ -144,7 +144,7 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
     method : {"lbfgs", "trust-krylov", "newton", "lbfgs-newton"}
         L-BFGS-B; the trust-region Newton-Krylov method with autograd
         Hessian-vector products (``history`` and ``max_restarts`` then
-        unused); modified Newton with the batched finite-difference Hessian
+        unused); modified Newton with the structured exact Hessian
         (:func:`energymin.solvers.newton.newton`); or L-BFGS to a scaled
         gradient of :data:`~energymin.solvers.newton.POLISH_FROM` (or
         ``gtol`` if looser) and Newton from there.  Beyond

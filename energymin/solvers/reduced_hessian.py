@@ -71,6 +71,8 @@ __all__ = ["LiftedEnergy", "ConstraintJacobian", "structured_hessian", "coloured
 BAND = 2
 #: Kinds of lifted unknowns carried by nodes: psi, R, Z, A.
 _KINDS = 4
+#: Columns up to which :func:`_cumsum_rows` calls ``numpy.cumsum``.
+_FEW_COLUMNS = 16
 
 
 class LiftedEnergy:
@@ -140,10 +142,17 @@ class LiftedEnergy:
 def _cumsum_rows(x, out, reverse=False):
     """Cumulative sums of the rows of ``x`` ((n, k)) into ``out`` (from the last row if ``reverse``).
 
-    Row by row (each row one vectorised add): on (800, 800) arrays 1.3 ms
-    against 3 to 7 ms for ``numpy.cumsum(axis=0)``, 2.5 against 14 to 20 ms
-    at 1200 (plain numpy, not differentiated).
+    Row by row (each row one vectorised add) for many columns: on (800, 800)
+    arrays 1.3 ms against 3 to 7 ms for ``numpy.cumsum(axis=0)``, 2.5
+    against 14 to 20 ms at 1200 (plain numpy, not differentiated); by
+    ``numpy.cumsum`` for a few columns, where the loop's per-row Python would dominate.
     """
+    if x.shape[1] <= _FEW_COLUMNS:
+        if reverse:
+            out[::-1] = numpy.cumsum(x[::-1], axis=0)
+        else:
+            numpy.cumsum(x, axis=0, out=out)
+        return out
     order = range(x.shape[0] - 1, -1, -1) if reverse else range(x.shape[0])
     previous = None
     for i in order:

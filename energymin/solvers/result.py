@@ -72,9 +72,9 @@ class Minimum:
         Hessian-vector products (trust-krylov only; each costs about three
         gradients).
     hessians : int
-        Dense finite-difference Hessians (:func:`energymin.solvers.hessian.hessian`,
-        one batched trace of n + 1 gradients each, forward differences) taken by Newton steps or a
-        Hessian preconditioner.
+        Dense Hessians (:func:`energymin.solvers.hessian.hessian`, the
+        structured scheme: one batched trace of 21 Hessian-vector products
+        each) taken by Newton steps or a Hessian preconditioner.
     """
 
     x: numpy.ndarray
