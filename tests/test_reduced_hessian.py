@@ -109,6 +109,7 @@ def test_constraint_sweeps_invert_autograds_jacobian(clamped):
         np.abs(sweeps.solve_transposed(b)))
     assert np.allclose(sweeps.solve(b[:, 0]), sweeps.solve(b)[:, 0], rtol=1e-14, atol=0)
     assert np.array_equal(sweeps.psi_columns(), c_psi)
+    assert np.allclose(sweeps.matrix().toarray(), J, rtol=1e-15, atol=0)
     assert np.allclose(sweeps.psi_transposed(b), c_psi.T @ b, rtol=1e-14, atol=0)
 
 

@@ -205,14 +205,17 @@ def test_newton_backtracks_from_inadmissible_points():
     assert m.energy == pytest.approx(ref.energy, rel=1e-12)
 
 
-def test_newton_methods_beyond_max_dense_are_lbfgs(monkeypatch):
-    from energymin.solvers import minimizer
+def test_newton_beyond_max_dense_takes_the_sparse_kkt_step(monkeypatch):
+    """Past MAX_DENSE Newton's direction comes from the sparse KKT system: the same minimum."""
+    from energymin.solvers import newton as newton_module
 
-    monkeypatch.setattr(minimizer, "MAX_DENSE", 10)
     prob = coat_problem()
-    m = minimize(prob, np.zeros(prob.n), 1e-8, method="newton")
-    assert m.converged and m.hessians == 0
-    assert "L-BFGS beyond MAX_DENSE" in m.message
+    dense = minimize(prob, np.zeros(prob.n), 1e-8, method="newton")
+    monkeypatch.setattr(newton_module, "MAX_DENSE", 10)
+    sparse = minimize(prob, np.zeros(prob.n), 1e-8, method="newton")
+    assert dense.converged and sparse.converged and sparse.hessians > 0
+    assert sparse.energy == pytest.approx(dense.energy, rel=1e-12)
+    assert np.max(np.abs(sparse.x - dense.x)) <= 1e-6
 
 
 def test_newton_tether_force():

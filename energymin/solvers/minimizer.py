@@ -148,8 +148,9 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         (:func:`energymin.solvers.newton.newton`); or L-BFGS to a scaled
         gradient of :data:`~energymin.solvers.newton.POLISH_FROM` (or
         ``gtol`` if looser) and Newton from there.  Beyond
-        :data:`~energymin.solvers.hessian.MAX_DENSE` unknowns the two Newton
-        methods are L-BFGS (the message says so); where Newton's line search
+        :data:`~energymin.solvers.hessian.MAX_DENSE` unknowns Newton's step
+        comes from the sparse KKT system (:mod:`energymin.solvers.kkt_newton`);
+        where Newton's line search
         stalls, or it has not converged in
         :data:`~energymin.solvers.newton.PATIENCE` iterations, L-BFGS goes on
         from there.
@@ -181,9 +182,6 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
     x0 = numpy.asarray(x0, float)
     if method == "lbfgs" or not problem.admissible(x0):
         return _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
-    if x0.size > MAX_DENSE:
-        m = _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
-        return replace(m, message=f"{m.message} (method {method!r} is L-BFGS beyond MAX_DENSE = {MAX_DENSE} unknowns)")
     if method == "newton":
         m = newton(problem, x0, gtol, maxiter, memory=memory)
     else:

@@ -5,7 +5,12 @@ with ``scheme="structured"`` (exact, from 21 Hessian-vector products of the
 lifted energy in one batched trace:
 :mod:`energymin.solvers.reduced_hessian`), makes it positive definite by
 :func:`~energymin.solvers.hessian.modified_cholesky` (H + tau D, D the
-bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  The step
+bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  Beyond
+:data:`~energymin.solvers.hessian.MAX_DENSE` unknowns no dense Hessian is
+formed: the step is that of the sparse KKT system of the lifted Lagrangian
+(:func:`energymin.solvers.kkt_newton.kkt_direction`, O(n) per iteration),
+shifted until it is a descent direction of positive curvature, and no
+factor is kept.  The step
 length is backtracked from 1 by halving until the point is admissible
 (:meth:`~energymin.solvers.problem.Problem.admissible`), its energy finite,
 and the Armijo condition E(x + a p) <= E(x) + c1 a g.p holds.  Close to the
@@ -38,7 +43,8 @@ import numpy
 from autograd import value_and_grad
 from scipy.linalg import cho_solve
 
-from energymin.solvers.hessian import hessian, modified_cholesky
+from energymin.solvers.hessian import MAX_DENSE, hessian, modified_cholesky
+from energymin.solvers.kkt_newton import kkt_direction
 from energymin.solvers.stopping import conclude, scaled_gradient
 from energymin.solvers.threads import single_threaded_blas
 
@@ -162,7 +168,7 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
             if nit >= PATIENCE:
                 why = f"newton: not converged in {PATIENCE} iterations"
                 break
-            stale = memory.get(problem.dt)
+            stale = memory.get(problem.dt) if x.size <= MAX_DENSE else None
             if stale is not None:
                 # the full step of the last factor: kept if it converges fast
                 p = -cho_solve((stale, True), grad, check_finite=False)
@@ -174,15 +180,21 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
                     if measure * REUSE_GAIN <= before or measure <= gtol or nit >= maxiter:
                         continue
                 memory.forget()
-            H = hessian(problem, x, scheme="structured")
-            L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
             nhess += 1
-            if L is None:
-                why = ("newton: the Hessian is not finite" if not numpy.all(numpy.isfinite(H))
-                       else f"newton: no shift up to {tau:.3g} of the diagonal made the Hessian positive definite")
-                break
-            memory.put(problem.dt, L)
-            p = -cho_solve((L, True), grad, check_finite=False)
+            if x.size > MAX_DENSE:
+                p, _, tau, _ = kkt_direction(problem, x, problem.hessian_diagonal(x))
+                if p is None:
+                    why = f"newton: no shift up to {tau:.3g} of the diagonal gave a descent direction (sparse KKT)"
+                    break
+            else:
+                H = hessian(problem, x, scheme="structured")
+                L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
+                if L is None:
+                    why = ("newton: the Hessian is not finite" if not numpy.all(numpy.isfinite(H))
+                           else f"newton: no shift up to {tau:.3g} of the diagonal made the Hessian positive definite")
+                    break
+                memory.put(problem.dt, L)
+                p = -cho_solve((L, True), grad, check_finite=False)
             slope = float(grad @ p)
             step, accepted = 1.0, None
             for _ in range(MAX_HALVINGS):

@@ -256,6 +256,25 @@ class ConstraintJacobian:
         w[3 * n] = w_end
         return w[:, 0] if vector else w
 
+    def matrix(self):
+        """dc/dy, the whole constraint Jacobian in the lifted unknowns (psi first), (3n+1, m) CSC."""
+        n = self.n
+        seg, later = numpy.arange(n), numpy.arange(1, n)
+        L = 4 * n  # the column of L; R_k is column n + k - 1, Z_k 2n + k, A_k 3n + k - 1
+        end = 4 * n - 1 if self.area_condition else 2 * n - 1
+        parts = [  # (rows, columns, values)
+            (seg, seg, self.psi_r), (n + seg, seg, self.psi_z),  # psi
+            (seg, n + seg, 1.0), (later, n + later - 1, -1.0), (seg, L, -self.alpha),  # R rows
+            (n + seg[:-1], 2 * n + seg[:-1] + 1, 1.0), (n + seg, 2 * n + seg, -1.0), (n + seg, L, -self.beta),
+            (2 * n + seg, 3 * n + seg, 1.0), (2 * n + later, 3 * n + later - 1, -1.0),  # A rows
+            (2 * n + later, n + later - 1, -numpy.pi * self.lengths[1:]), (2 * n + seg, n + seg, -numpy.pi * self.lengths),
+            (2 * n + seg, L, -self.gamma), (numpy.array([3 * n]), end, 1.0),  # and the scale condition
+        ]
+        rows = numpy.concatenate([r for r, _, _ in parts])
+        cols = numpy.concatenate([numpy.broadcast_to(c, numpy.shape(r)) for r, c, _ in parts])
+        vals = numpy.concatenate([numpy.broadcast_to(v, numpy.shape(r)) for r, _, v in parts])
+        return coo_matrix((vals, (rows, cols)), shape=(3 * n + 1, 4 * n + 1)).tocsc()
+
     def psi_columns(self):
         """dc/dpsi as a dense (3n+1, n) array."""
         n = self.n
