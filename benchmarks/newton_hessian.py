@@ -8,10 +8,10 @@ with ``solver.method`` = ``--method``, the Hessian taken by each scheme of
 :func:`energymin.solvers.hessian.hessian` in turn (one solve of each
 scheme per round, so that both see the same load), and per scheme the
 median wall time, the iterations, the Hessians taken, whether it converged
-and the energy.  The scheme is chosen by replacing the ``hessian`` that
-:mod:`energymin.solvers.newton` and :mod:`energymin.solvers.precondition`
-call with one that forces it (a measurement device, not an option of the
-package).  The load average is printed with each row.
+and the energy.  The scheme is chosen by replacing the
+``minimiser_hessian`` that :mod:`energymin.solvers.newton` and
+:mod:`energymin.solvers.precondition` call with one that forces it (a
+measurement device, not an option of the package).  The load average is printed with each row.
 """
 
 import argparse
@@ -37,11 +37,11 @@ from energymin.verify.timing import time_calls  # noqa: E402
 def use_scheme(scheme):
     """Make the minimisers take their Hessians by ``scheme``."""
 
-    def forced(problem, x, step=None, symmetrise=True, scheme_asked=None, **_):
+    def forced(problem, x):
         return hessian_module.hessian(problem, x, scheme=scheme)
 
-    newton_module.hessian = forced
-    precondition_module.hessian = forced
+    newton_module.minimiser_hessian = forced
+    precondition_module.minimiser_hessian = forced
 
 
 def run(problem, nodes, method, schemes, repeats):

@@ -46,11 +46,17 @@ from scipy.linalg import cholesky, LinAlgError
 
 from energymin.solvers.reduced_hessian import structured_hessian
 
-__all__ = ["hessian", "check_hessian", "modified_cholesky", "SCHEMES", "STEP", "FORWARD_STEP", "MAX_ELEMENTS",
-           "MAX_DENSE"]
+__all__ = ["hessian", "minimiser_hessian", "check_hessian", "modified_cholesky", "SCHEMES", "STRUCTURED_FROM", "STEP",
+           "FORWARD_STEP", "MAX_ELEMENTS", "MAX_DENSE"]
 
 #: The ways :func:`hessian` takes the Hessian.
 SCHEMES = ("central", "forward", "structured")
+#: Unknowns from which the minimisers take the structured Hessian
+#: (:func:`minimiser_hessian`); below, forward differences cost fewer
+#: gradients: 2.5 to 5.2 against 4.5 to 6.7 at 100 nodes, about even at 200,
+#: 28 to 81 against 13 to 43 at 400 (docs/accuracy.md, "Second-order: the
+#: batched Hessian").
+STRUCTURED_FROM = 200
 
 #: Largest number of unknowns for a dense Hessian or its factorisation
 #: (O(n^2) memory, O(n^3) work); beyond it the preconditioner uses the
@@ -150,6 +156,12 @@ def hessian(problem, x, step=None, symmetrise=True, scheme="central"):
     else:
         H = (G[1:] - G[0]) / step
     return 0.5 * (H + H.T) if symmetrise else H
+
+
+def minimiser_hessian(problem, x):
+    """The Hessian the minimisers use: structured from :data:`STRUCTURED_FROM` unknowns, forward
+    differences below (:func:`hessian`; (n, n) pN nm / rad^2)."""
+    return hessian(problem, x, scheme="structured" if numpy.size(x) >= STRUCTURED_FROM else "forward")
 
 
 def check_hessian(problem, x, step=None, rtol=1e-6, scheme="central"):

@@ -1,9 +1,11 @@
 """Newton's method with the structured exact Hessian and a backtracking line search.
 
-Each iteration takes the Hessian of :func:`energymin.solvers.hessian.hessian`
-with ``scheme="structured"`` (exact, from 21 Hessian-vector products of the
-lifted energy in one batched trace:
-:mod:`energymin.solvers.reduced_hessian`), makes it positive definite by
+Each iteration takes the Hessian of
+:func:`energymin.solvers.hessian.minimiser_hessian` (the structured exact
+one, from 21 Hessian-vector products of the lifted energy in one batched
+trace, :mod:`energymin.solvers.reduced_hessian`; forward differences of the
+gradient below :data:`~energymin.solvers.hessian.STRUCTURED_FROM` unknowns,
+where they cost less), makes it positive definite by
 :func:`~energymin.solvers.hessian.modified_cholesky` (H + tau D, D the
 bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  Beyond
 :data:`~energymin.solvers.hessian.MAX_DENSE` unknowns no dense Hessian is
@@ -43,7 +45,7 @@ import numpy
 from autograd import value_and_grad
 from scipy.linalg import cho_solve
 
-from energymin.solvers.hessian import MAX_DENSE, hessian, modified_cholesky
+from energymin.solvers.hessian import MAX_DENSE, minimiser_hessian, modified_cholesky
 from energymin.solvers.kkt_newton import kkt_direction
 from energymin.solvers.stopping import conclude, scaled_gradient
 from energymin.solvers.threads import single_threaded_blas
@@ -187,7 +189,7 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
                     why = f"newton: no shift up to {tau:.3g} of the diagonal gave a descent direction (sparse KKT)"
                     break
             else:
-                H = hessian(problem, x, scheme="structured")
+                H = minimiser_hessian(problem, x)
                 L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
                 if L is None:
                     why = ("newton: the Hessian is not finite" if not numpy.all(numpy.isfinite(H))

@@ -20,9 +20,10 @@ has an estimate, or the factorisation fails, the Hessian diagonal estimate
 instead.
 
 ``kind="hessian"`` uses the problem's own Hessian instead
-(:func:`energymin.solvers.hessian.hessian` with ``scheme="structured"``:
-exact, from 21 Hessian-vector products of the lifted energy in one batched
-trace), made positive definite by adding a multiple of the
+(:func:`energymin.solvers.hessian.minimiser_hessian`: the structured exact
+Hessian, from 21 Hessian-vector products of the lifted energy in one
+batched trace, or forward differences below a few hundred unknowns), made
+positive definite by adding a multiple of the
 Hessian diagonal estimate (:func:`energymin.solvers.hessian.modified_cholesky`);
 the minimiser refreshes it, like the Gauss-Newton estimate, at each
 restart and each stage.
@@ -33,7 +34,7 @@ from scipy.linalg import cho_factor, solve_triangular
 
 # MAX_DENSE: the largest number of unknowns for a dense Hessian or
 # factorisation (O(n^3)); beyond it the diagonal estimate is used.
-from energymin.solvers.hessian import MAX_DENSE, hessian, modified_cholesky
+from energymin.solvers.hessian import MAX_DENSE, minimiser_hessian, modified_cholesky
 
 __all__ = ["gauss_newton", "Preconditioner", "MAX_DENSE"]
 
@@ -99,7 +100,7 @@ class Preconditioner:
             L = None if memory is None else memory.get(problem.dt)
             if L is None:
                 self.hessians = 1
-                L, _ = modified_cholesky(hessian(problem, self.x0, scheme="structured"),
+                L, _ = modified_cholesky(minimiser_hessian(problem, self.x0),
                                          problem.hessian_diagonal(self.x0))
                 if L is not None and memory is not None:
                     memory.put(problem.dt, L)

@@ -72,9 +72,10 @@ class Minimum:
         Hessian-vector products (trust-krylov only; each costs about three
         gradients).
     hessians : int
-        Dense Hessians (:func:`energymin.solvers.hessian.hessian`, the
-        structured scheme: one batched trace of 21 Hessian-vector products
-        each) taken by Newton steps or a Hessian preconditioner.
+        Hessians (:func:`energymin.solvers.hessian.minimiser_hessian`, or
+        beyond MAX_DENSE unknowns the sparse KKT system of
+        :mod:`energymin.solvers.kkt_newton`) taken by Newton steps or a
+        Hessian preconditioner.
     """
 
     x: numpy.ndarray
