@@ -1,12 +1,13 @@
 """Newton with the structured Hessian against Newton with forward differences, in one run.
 
     python benchmarks/newton_hessian.py [--problems tether,bleb,bud,small_force] [--nodes 100,400,1200]
-        [--repeats 3] [--method newton] [--schemes forward,structured]
+        [--repeats 3] [--methods newton] [--schemes forward,structured]
 
 For each bench problem and node count: fresh solves of the problem's scene
-with ``solver.method`` = ``--method``, the Hessian taken by each scheme of
-:func:`energymin.solvers.hessian.hessian` in turn (one solve of each
-scheme per round, so that both see the same load), and per scheme the
+with ``solver.method`` = each of ``--methods``, the Hessian taken by each
+scheme of :func:`energymin.solvers.hessian.hessian` in turn (one solve of
+each setting per round, so that all see the same load; beyond MAX_DENSE
+unknowns Newton takes the sparse KKT step whatever the scheme), and per setting the
 median wall time, the iterations, the Hessians taken, whether it converged
 and the energy.  The scheme is chosen by replacing the
 ``minimiser_hessian`` that :mod:`energymin.solvers.newton` and
@@ -44,23 +45,25 @@ def use_scheme(scheme):
     precondition_module.minimiser_hessian = forced
 
 
-def run(problem, nodes, method, schemes, repeats):
-    scene = with_changes(PROBLEMS[problem].scene(nodes), {"solver.method": method})
-    found = {s: {"times": []} for s in schemes}
-    for s in schemes:  # warm up: imports, caches
+def run(problem, nodes, methods, schemes, repeats):
+    """Rows of the table for one problem and node count: one per method and scheme."""
+    settings = [(m, s) for m in methods for s in schemes]
+    scenes = {m: with_changes(PROBLEMS[problem].scene(nodes), {"solver.method": m}) for m in methods}
+    found = {k: {"times": []} for k in settings}
+    for m, s in settings:  # warm up: imports, caches
         use_scheme(s)
-        solve(scene)
+        solve(scenes[m])
     for _ in range(repeats):
-        for s in schemes:
+        for m, s in settings:
             use_scheme(s)
-            times, _, (eq,) = time_calls(lambda: solve(scene), 1)
-            found[s]["times"] += times
-            found[s]["eq"] = eq
+            times, _, (eq,) = time_calls(lambda: solve(scenes[m]), 1)
+            found[m, s]["times"] += times
+            found[m, s]["eq"] = eq
     rows = []
     load = os.getloadavg()[0]
-    for s in schemes:
-        eq = found[s]["eq"]
-        rows.append([problem, str(nodes), s, f"{statistics.median(found[s]['times']):.3f}", str(eq.iterations),
+    for m, s in settings:
+        eq = found[m, s]["eq"]
+        rows.append([problem, str(nodes), m, s, f"{statistics.median(found[m, s]['times']):.3f}", str(eq.iterations),
                      str(getattr(eq, "hessians", 0)), "yes" if eq.converged else "**no**",
                      f"{float(eq.energy['total']):.10g}", f"{load:.2f}"])
     return rows
@@ -71,17 +74,17 @@ def main(argv=None):
     ap.add_argument("--problems", default="tether,bleb,bud,small_force")
     ap.add_argument("--nodes", default="100,400,1200")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--method", default="newton")
+    ap.add_argument("--methods", default="newton", help="solver.method values, comma-separated")
     ap.add_argument("--schemes", default="forward,structured")
     args = ap.parse_args(argv)
-    head = ["problem", "nodes", "Hessian", "median (s)", "iterations", "Hessians", "converged", "energy (pN nm)",
-            "load"]
+    head = ["problem", "nodes", "method", "Hessian", "median (s)", "iterations", "Hessians", "converged",
+            "energy (pN nm)", "load"]
     print("| " + " | ".join(head) + " |")
-    print("|---|---:|---|---:|---:|---:|---|---:|---:|", flush=True)
+    print("|---|---:|---|---|---:|---:|---:|---|---:|---:|", flush=True)
     rows = []
     for p in args.problems.split(","):
         for n in (int(v) for v in args.nodes.split(",")):
-            for row in run(p, n, args.method, args.schemes.split(","), args.repeats):
+            for row in run(p, n, args.methods.split(","), args.schemes.split(","), args.repeats):
                 rows.append(row)
                 print("| " + " | ".join(row) + " |", flush=True)
     return markdown_table(head, rows)

@@ -11,7 +11,8 @@ of the solution of the sparse KKT system in the lifted unknowns y,
 A = dc/dy the constraint Jacobian, W the banded Hessian of the Lagrangian
 (plus the L row and column), d = (p, du) with A d = 0, so du = U p and
 d^T W d = p^T H p is the curvature of the energy along p, in O(n)
-(Nocedal & Wright, Numerical Optimization, 2nd ed., sections 16.1-16.3).  D
+(Nocedal & Wright, Numerical Optimization, 2nd ed., chapter 16: the KKT
+system of an equality-constrained quadratic program).  D
 is the bending diagonal estimate on the psi block (zero on u): tau = 0
 first, then :data:`BETA`, doubled (as in
 :func:`~energymin.solvers.hessian.modified_cholesky`), until the step is a
@@ -22,15 +23,17 @@ is not checked, only the curvature along the step.
 *The factorisation.*  scipy's own orderings fill the factors badly (COLAMD:
 5.3e6 entries and 6.5 s at 2000 nodes on the bud).  Ordered node by node
 (each node's psi, R, Z, A, then its segment's three multipliers; L and the
-scale condition last) the matrix is banded but for L, and an LU without
-pivoting keeps that band (2.7e5 entries, 25 ms at 2000 nodes; 6.8e5 and
-80 ms at 5000).  A u unknown that no term reads twice (Z without linkers
-or a pole term) has a zero pivot in that order; the augmented-Lagrangian
-term rho A^T A added to W (which changes no solution, A d = 0) fills it,
-rho scaled per kind of row so that it is of the size of the psi block's
-diagonal.  One step of iterative refinement takes the residual from up to
-1e-6 to 1e-15 of the right-hand side (the confined and small forces at
-2000 nodes; measured while developing).
+scale condition last) the matrix is banded but for L, and SuperLU told to
+keep the diagonal pivots (``diag_pivot_thresh=0``) keeps that band (2.7e5
+entries, 25 ms at 2000 nodes; 6.8e5 and 80 ms at 5000).  A u unknown that
+no term reads twice (Z without linkers or a pole term) has a zero diagonal
+in W, and without help the factors filled where it made SuperLU pivot (the
+small force at 2000 nodes: 4.8e7 entries, 8 s) or lost accuracy (the
+confined force: residual 4e-6).  The augmented-Lagrangian term rho A^T A
+added to W (which changes no solution, A d = 0) fills those diagonals, rho
+scaled per kind of row to the size of the psi block's diagonal, and one
+step of iterative refinement takes the residual to 1e-15 of the right-hand
+side (all measured while developing, at load ~7).
 """
 
 import numpy

@@ -22,7 +22,7 @@ of fixed area, R_n = edge radius on a clamped one.  For given psi the
 constraints fix u, and E(psi) = F(psi, u(psi)).
 
 *Reduced gradient and Hessian* (Nocedal & Wright, Numerical Optimization,
-2nd ed., sections 12.3 and 18.1: the reduced-space view of a Lagrangian).
+2nd ed., chapters 16 and 18: null-space methods, reduced-space SQP).
 The multipliers lambda solve the adjoint system (dc/du)^T lambda = -dF/du,
 sparse (bidiagonal blocks, the L column and the end row), so it is solved
 by cumulative sums along the profile (:class:`ConstraintJacobian`);
@@ -37,7 +37,8 @@ and A_i by i).  The widest stencil is a node's dual cell: its bending
 energy reads psi_{i-1}, psi_i, R_{i-1..i+1} (the cell area), A_{i-1}, A_i
 (the cell's bounds on the area coordinate), the linkers Z_i, A_i and the
 cell area, a region's pressure a segment's two nodes and their
-neighbours' weights; the constraints couple psi_i, R_i with L only.  So
+neighbours' weights; the constraints' second derivatives are psi_i psi_i,
+psi_i L and R_i L only.  So
 W[i, j] = 0 for |node_i - node_j| > :data:`BAND` = 2, except in the row and
 column of L, which are dense (tests/test_reduced_hessian.py checks the
 pattern against autograd's exact Hessian of Lag, and that a band of 1 gets
