@@ -1,11 +1,18 @@
-"""Newton's method with the batched finite-difference Hessian and a backtracking line search.
+"""Newton's method with the structured exact Hessian and a backtracking line search.
 
-Each iteration takes the Hessian of :func:`energymin.solvers.hessian.hessian`
-(forward differences of the exact gradient: one batched trace of n + 1
-gradients; half the cost of central ones, measured to halve Newton's time
-on the 400-node tether, bud and bleb with the same iterations), makes it positive definite by
+Each iteration takes the Hessian of
+:func:`energymin.solvers.hessian.minimiser_hessian` (the structured exact
+one, from 21 Hessian-vector products of the lifted energy in one batched
+trace, :mod:`energymin.solvers.reduced_hessian`; forward differences of the
+gradient below :data:`~energymin.solvers.hessian.STRUCTURED_FROM` unknowns,
+where they cost less), makes it positive definite by
 :func:`~energymin.solvers.hessian.modified_cholesky` (H + tau D, D the
-bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  The step
+bending diagonal estimate), and steps along p = -(H + tau D)^-1 g.  Beyond
+:data:`~energymin.solvers.hessian.MAX_DENSE` unknowns no dense Hessian is
+formed: the step is that of the sparse KKT system of the lifted Lagrangian
+(:func:`energymin.solvers.kkt_newton.kkt_direction`, O(n) per iteration),
+shifted until it is a descent direction of positive curvature, and no
+factor is kept.  The step
 length is backtracked from 1 by halving until the point is admissible
 (:meth:`~energymin.solvers.problem.Problem.admissible`), its energy finite,
 and the Armijo condition E(x + a p) <= E(x) + c1 a g.p holds.  Close to the
@@ -38,7 +45,8 @@ import numpy
 from autograd import value_and_grad
 from scipy.linalg import cho_solve
 
-from energymin.solvers.hessian import hessian, modified_cholesky
+from energymin.solvers.hessian import MAX_DENSE, minimiser_hessian, modified_cholesky
+from energymin.solvers.kkt_newton import kkt_direction
 from energymin.solvers.stopping import conclude, scaled_gradient
 from energymin.solvers.threads import single_threaded_blas
 
@@ -162,7 +170,7 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
             if nit >= PATIENCE:
                 why = f"newton: not converged in {PATIENCE} iterations"
                 break
-            stale = memory.get(problem.dt)
+            stale = memory.get(problem.dt) if x.size <= MAX_DENSE else None
             if stale is not None:
                 # the full step of the last factor: kept if it converges fast
                 p = -cho_solve((stale, True), grad, check_finite=False)
@@ -174,15 +182,21 @@ def newton(problem, x0, gtol, maxiter, log=None, counts=(0, 0), memory=None):
                     if measure * REUSE_GAIN <= before or measure <= gtol or nit >= maxiter:
                         continue
                 memory.forget()
-            H = hessian(problem, x, scheme="forward")
-            L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
             nhess += 1
-            if L is None:
-                why = ("newton: the Hessian is not finite" if not numpy.all(numpy.isfinite(H))
-                       else f"newton: no shift up to {tau:.3g} of the diagonal made the Hessian positive definite")
-                break
-            memory.put(problem.dt, L)
-            p = -cho_solve((L, True), grad, check_finite=False)
+            if x.size > MAX_DENSE:
+                p, _, tau, _ = kkt_direction(problem, x, problem.hessian_diagonal(x))
+                if p is None:
+                    why = f"newton: no shift up to {tau:.3g} of the diagonal gave a descent direction (sparse KKT)"
+                    break
+            else:
+                H = minimiser_hessian(problem, x)
+                L, tau = modified_cholesky(H, problem.hessian_diagonal(x))
+                if L is None:
+                    why = ("newton: the Hessian is not finite" if not numpy.all(numpy.isfinite(H))
+                           else f"newton: no shift up to {tau:.3g} of the diagonal made the Hessian positive definite")
+                    break
+                memory.put(problem.dt, L)
+                p = -cho_solve((L, True), grad, check_finite=False)
             slope = float(grad @ p)
             step, accepted = 1.0, None
             for _ in range(MAX_HALVINGS):

@@ -72,8 +72,9 @@ class Minimum:
         Hessian-vector products (trust-krylov only; each costs about three
         gradients).
     hessians : int
-        Dense finite-difference Hessians (:func:`energymin.solvers.hessian.hessian`,
-        one batched trace of n + 1 gradients each, forward differences) taken by Newton steps or a
+        Hessians (:func:`energymin.solvers.hessian.minimiser_hessian`, or
+        beyond MAX_DENSE unknowns the sparse KKT system of
+        :mod:`energymin.solvers.kkt_newton`) taken by Newton steps or a
         Hessian preconditioner.
     """
 
