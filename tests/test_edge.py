@@ -85,7 +85,9 @@ def test_the_two_conditions_coincide_where_the_edge_is_flat():
     against 9e-4 between either and the BVP at 100 nodes; energies to 5e-10.
     gtol 1e-9, not 1e-10: 1e-10 is at the rounding floor of the clamped
     problem's energy, where L-BFGS-B stops on its relative reduction (at 1.1e-10
-    with numpy 2.4.6 / scipy 1.17.1; the floor moves with the build)."""
+    on an AMD EPYC, OpenBLAS's Haswell kernels, where the Intel Xeon of
+    2026-12-16 reached 1e-10 with the same packages; the floor moves with the
+    CPU's rounding)."""
     d = {"name": "bud", "membrane": {"kappa_kBT": 90.0, "tension": 0.001, "area": 4.0e7},
          "curvature": {"value": 0.013, "area": 50265.0}}
     gap = {}
