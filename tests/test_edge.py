@@ -13,7 +13,7 @@ from energymin.physics import closed_forms
 from energymin.verify.bvp import solve_scene
 from energymin.app.cli import main
 from energymin.verify.distance import max_normal_distance
-from energymin.solvers.edge import JUMP_WIDTH, ClampedProblem, EdgeRadius
+from energymin.solvers.edge import ClampedProblem
 from energymin.solvers.equilibrium import solve
 from energymin.scene import scene_from_dict, with_changes
 from energymin.app.simulate import simulate
@@ -241,49 +241,3 @@ def test_a_pole_off_its_height_is_reported():
     found = re.search(r"pole height not reached: ([0-9.]+) nm against pole.height = 1000 nm", eq.message)
     assert found, eq.message
     assert float(found.group(1)) == pytest.approx(eq.pole_height, rel=1e-7)
-
-
-def _root_find(area_of, start_u, updates=60):
-    """Run the edge root find on a made-up area function A(u) of u = pi R^2 (target 1)."""
-    edge = EdgeRadius(1.0, numpy.sqrt(start_u / numpy.pi), floor=0.2)
-    for _ in range(updates):
-        gap = edge.gap(area_of(numpy.pi * edge.radius**2))
-        if abs(gap) <= 1e-12 or edge.no_root:
-            break
-        edge.update(1.0 + gap)
-    return edge, gap
-
-
-def test_the_edge_root_find_finds_a_root_and_names_a_jump():
-    """A continuous area (a flat edge: A = u + excess) is met in a few secant
-    steps with no jump; an area that jumps over the target (a cap that holds
-    below u* = 0.55 and blows up to twice the target above it) closes a
-    bracket on u* by bisection and reports the jump instead of cycling."""
-    edge, gap = _root_find(lambda u: u + 0.3, 1.0)
-    assert abs(gap) <= 1e-12 and edge.jump is None and not edge.no_root
-    assert numpy.pi * edge.radius**2 == pytest.approx(0.7, rel=1e-12)
-    assert edge.iterations <= 3
-    edge, _ = _root_find(lambda u: u + 0.1 if u < 0.55 else 2.0, 1.0)
-    assert edge.jump is not None and edge.no_root and not edge.exhausted
-    r0, g0, r1, g1 = edge.jump
-    assert g0 < 0.0 < g1 and r0 < numpy.sqrt(0.55 / numpy.pi) <= r1
-    assert (r1**2 - r0**2) / r1**2 <= JUMP_WIDTH
-    assert edge.iterations <= 25  # 19 halvings of the first bracket, and the steps that found it
-
-
-def test_a_pressure_with_no_equilibrium_stops_at_the_jump():
-    """The extremes grid's bare membrane under a whole-patch pressure of 1e-6
-    pN/nm^2 on the seed's edge condition: below some edge radius the clamped
-    cap holds too little area, just above it the cap blows up; the solve
-    stops at that jump in its first stage and says where (it cycled between
-    two radii for 200 edge iterations in each of four stages, 155 s)."""
-    scene = scene_from_dict({"membrane": {"kappa_kBT": 90.0, "tension": 1e-3, "area": 4e7},
-                             "pressure": {"value": 1e-6}, "mesh": {"nodes": 40}})
-    eq = solve(scene)
-    assert not eq.converged
-    found = re.search(r"holds ([-+][0-9.e+]+) nm\^2 more than membrane.area at edge radius ([0-9.]+) nm and"
-                      r" ([-+][0-9.e+]+) nm\^2 at ([0-9.]+) nm, a jump with no root", eq.message)
-    assert found, eq.message
-    g0, r0, g1, r1 = (float(found.group(k)) for k in (1, 2, 3, 4))
-    assert g0 < 0.0 < g1 and r0 < r1 and (r1 - r0) / r1 <= JUMP_WIDTH
-    assert len(eq.stages) == 1 and eq.to_dict()["edge_iterations"] <= 40

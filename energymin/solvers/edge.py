@@ -33,7 +33,7 @@ import numpy
 from energymin.solvers.problem import Problem, hessian_diagonal_for_lengths
 from energymin.physics.profile import Profile, lengths_for_area, zero_column
 
-__all__ = ["EDGE_CONDITIONS", "EDGE_TOL", "JUMP_WIDTH", "JUMP_GAP", "ClampedProblem", "profile_for_radius", "EdgeRadius", "edge_radius_of"]
+__all__ = ["EDGE_CONDITIONS", "EDGE_TOL", "ClampedProblem", "profile_for_radius", "EdgeRadius", "edge_radius_of"]
 
 #: The values of ``membrane.edge``.
 EDGE_CONDITIONS = ("paper", "frame")
@@ -43,13 +43,6 @@ EDGE_CONDITIONS = ("paper", "frame")
 EDGE_TOL = 1e-9
 #: Largest area a clamped patch may hold, in units of ``membrane.area``.
 MAX_AREA = 2.0
-#: Width of a bracket, relative to u = pi R^2, narrow enough to call a jump of
-#: the area across it (:attr:`EdgeRadius.jump`): 19 halvings of a bracket of
-#: half the patch.
-JUMP_WIDTH = 1e-6
-#: A miss of the target area, relative to it, far enough to enter the
-#: bracket (the edge tolerance is at most gtol times the excess area).
-JUMP_GAP = 0.01
 #: Bounds of the secant slope d A / d (pi R^2) that is trusted; outside them
 #: the update assumes slope 1 (the excess area unchanged by R).
 _SLOPE_BOUNDS = (0.2, 5.0)
@@ -150,21 +143,7 @@ class EdgeRadius:
     slope dA/du from the last two iterates (a secant) where it lies in
     (0.2, 5), else 1 (the excess area A - u unchanged by R, exact for a
     patch whose edge is flat), moving u by at most a factor 2 and keeping it in
-    [floor A_target, A_target].
-
-    Safeguarded by a bracket of far misses: once one solved radius held
-    too little area and a larger one too much, both by more than
-    :data:`JUMP_GAP` of the target, a step that leaves the bracket is
-    replaced by its midpoint (bisection in u).  Near a root the gaps are
-    small and never enter the bracket, so a converging root find takes the
-    steps it took without it (the area of an inexact minimisation is not
-    monotone in u at the scale of its tolerance).  Where the area has no
-    root but a jump (a whole-patch pressure too high for the patch: below
-    some radius the cap holds, above it blows up to :data:`MAX_AREA`), the
-    bracket closes on the jump; narrower than :data:`JUMP_WIDTH` of u,
-    :attr:`jump` says so and the solve stops (the extremes grid's bare
-    membrane under 1e-6 pN/nm^2 had cycled between two radii for 200 edge
-    iterations in each of its stages).
+[floor A_target, A_target].
 
     Parameters
     ----------
@@ -183,8 +162,6 @@ class EdgeRadius:
         self.floor = float(floor)
         self.radius = float(min(radius, numpy.sqrt(self.area / numpy.pi)))
         self._last = None  # (u, A) of the previous iterate
-        self._below = None  # (u, gap < 0): the largest u that held too little area
-        self._above = None  # (u, gap > 0): the smallest u that held too much
         self.iterations = 0
 
     def gap(self, area):
@@ -209,16 +186,8 @@ class EdgeRadius:
                 if _SLOPE_BOUNDS[0] < secant < _SLOPE_BOUNDS[1]:
                     slope = secant
         self._last = (u, gap)
-        far = JUMP_GAP * self.area
-        if gap < -far and (self._below is None or u > self._below[0]):
-            self._below = (u, gap)
-        if gap > far and (self._above is None or u < self._above[0]):
-            self._above = (u, gap)
         # At most a factor 2 in u per step, and never below the floor.
         u_new = min(max(u - gap / slope, 0.5 * u, self.floor * self.area), 2.0 * u, self.area)
-        bracket = self._bracket()
-        if bracket is not None and not bracket[0][0] < u_new < bracket[1][0]:
-            u_new = 0.5 * (bracket[0][0] + bracket[1][0])
         self.radius = float(numpy.sqrt(u_new / numpy.pi))
         self.iterations += 1
         return gap
@@ -234,34 +203,6 @@ class EdgeRadius:
             return None
         u, gap = self._last
         return float(numpy.sqrt(u / numpy.pi)), float(gap)
-
-    def _bracket(self):
-        """((u, gap) below, (u, gap) above) with u_below < u_above, or None."""
-        if self._below is None or self._above is None or not self._below[0] < self._above[0]:
-            return None
-        return self._below, self._above
-
-    @property
-    def jump(self):
-        """(R_below nm, gap_below nm^2, R_above nm, gap_above nm^2) where the bracket has closed on a jump, else None.
-
-        The area has no root between the two radii: narrower than
-        :data:`JUMP_WIDTH` of u = pi R^2, it misses the target on either
-        side by more than :data:`JUMP_GAP` of it (a slope d A / d u of at
-        least 2 JUMP_GAP / JUMP_WIDTH = 2e4, where a flat edge's is 1).
-        """
-        bracket = self._bracket()
-        if bracket is None:
-            return None
-        (u0, g0), (u1, g1) = bracket
-        if u1 - u0 > JUMP_WIDTH * u1:
-            return None
-        return float(numpy.sqrt(u0 / numpy.pi)), float(g0), float(numpy.sqrt(u1 / numpy.pi)), float(g1)
-
-    @property
-    def no_root(self):
-        """True when the root find has given up: :attr:`exhausted`, or a :attr:`jump` found."""
-        return self.exhausted or self.jump is not None
 
     @property
     def exhausted(self):

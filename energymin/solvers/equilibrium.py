@@ -368,7 +368,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
             stop = _Stop("budget")
             break
         if (_edge_fraction(scene, sol.problem.profile(x)) < EXHAUSTED_EDGE
-                or (tally.edge is not None and tally.edge.no_root)):
+                or (tally.edge is not None and tally.edge.exhausted)):
             # The patch has lent most of its area: refining will not make a
             # reservoir of it (a force past the tether barrier would pull
             # iterations until maxiter in every stage).  A coarse stage that
@@ -469,17 +469,7 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     if tally.ring_iterations >= MAX_OUTER:
         notes.append(f"the fixed point of the pressure on a region (pressure.area) not reached in {MAX_OUTER} "
                      "iterations of its frozen ring force")
-    jump = None if tally.edge is None or exhausted else tally.edge.jump
-    if jump is not None:
-        converged = False
-        r0, g0, r1, g1 = jump
-        notes.append(
-            f"stopped: the seed's edge condition lambda(S) = lambda0 finds no edge radius on this patch: the"
-            f" clamped patch holds {g0:+.3g} nm^2 more than membrane.area at edge radius {r0:.9g} nm and"
-            f" {g1:+.3g} nm^2 at {r1:.9g} nm, a jump with no root between them (the load blows the patch up"
-            " beyond that radius): no equilibrium on this patch; lower the load, or use membrane.edge = \"frame\""
-        )
-    elif tally.edge is not None and tally.edge_failed is not None and not exhausted:  # the exhausted note says it
+    if tally.edge is not None and tally.edge_failed is not None and not exhausted:  # the exhausted note says it
         radius, gap, tol = tally.edge_failed
         notes.append(
             f"edge condition lambda(S) = lambda0 not met: the patch clamped at edge radius {radius:.6g} nm"

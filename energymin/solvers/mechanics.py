@@ -243,7 +243,7 @@ def _solve_frozen(scene, dt, x, phi, multiplier, tally, coat=None, ring=None):
             tally.edge_iterations += 1
             if not placed:
                 edge.update(p.area)
-                if edge.no_root:
+                if edge.exhausted:
                     break
         if held and placed:
             break

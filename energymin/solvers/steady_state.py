@@ -119,7 +119,7 @@ def solve_on_grid(scene, dt, x, *, tally=None, phi=None, phi_start=None, coat=No
     for k in range(MAX_OUTER):
         prob, m, multiplier, shape_met = solve_shape(scene, dt, x, phi, multiplier, tally, coat)
         x = m.x
-        if tally.edge is not None and tally.edge.no_root:
+        if tally.edge is not None and tally.edge.exhausted:
             break
         p = prob.profile(x)
         old = phi.at(p.a_node)
