@@ -105,3 +105,15 @@ def test_targets_quick(tmp_path):
     assert float(re.search(r"solves ([0-9.]+) s", wt[3]).group(1)) > 0
     assert any(k.startswith("cold `energymin run") for k in rows)
     assert rows["the paper gallery (examples/paper/make_all.py)"][4] == "not measured"
+
+
+def test_kkt_factor_keeps_the_band(capsys):
+    """benchmarks/kkt_factor.py: the node-by-node LU of the KKT matrix keeps
+    its band, so its entries grow as the segments do (not as their square)."""
+    script = load_script(BENCHMARKS / "kkt_factor.py", "kkt_factor")
+    assert script.main(["--problems", "small_force", "--nodes", "250,500", "--repeats", "1"]) == 0
+    rows = _table(capsys.readouterr().out, "problem")
+    assert [r[1] for r in rows] == ["250", "500"]
+    lu = [int(r[4]) for r in rows]
+    kkt_entries = [int(r[3]) for r in rows]
+    assert lu[1] / lu[0] < 2.2 and all(f < 4 * k for f, k in zip(lu, kkt_entries))

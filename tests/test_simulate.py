@@ -318,6 +318,9 @@ def test_extrapolated_starts_find_the_same_steps_and_resume_to_the_bit(tmp_path)
     # 4.9e-4 and 4.2e-4 nm on 47 nm): within twice the L-BFGS / Newton one
     assert 0 < spread < 1e-4 * numpy.max(heights[0])
     assert numpy.max(numpy.abs(heights[1] - heights[0])) <= 2 * spread
+    # and the extrapolated starts were taken: the default's path is
+    # deterministic, so a trend that were ignored would stop on the same bits
+    assert numpy.max(numpy.abs(heights[1] - heights[0])) > 0.0
 
     def stop_at_six(state, row):
         if state.step == 6:

@@ -99,8 +99,9 @@ class Equilibrium:
     hessian_products : int
         Hessian-vector products (``solver.method = "trust-krylov"`` only).
     hessians : int
-        Dense Hessians (``solver.method = "newton"`` or
-        ``"lbfgs-newton"``, ``solver.precondition = "hessian"``).
+        Hessians taken (``solver.method = "newton"`` or ``"lbfgs-newton"``,
+        ``solver.precondition = "hessian"``): dense ones, and sparse KKT
+        systems beyond ``MAX_DENSE`` unknowns.
     hessian_memory : HessianMemory or None
         The last modified-Hessian factor of the solve, for a warm start's
         ``solve(..., memory=...)`` (:class:`energymin.solvers.newton.HessianMemory`).

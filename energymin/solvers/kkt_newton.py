@@ -60,7 +60,7 @@ def _node_order(lifted):
     return numpy.argsort(key, kind="stable")
 
 
-def _augmentation(W, A, lifted, y, area):
+def _augmentation(W, lifted, y, area):
     """rho per constraint row: the psi block's typical diagonal over the square of the row's scale."""
     n = lifted.n
     typical = float(numpy.median(numpy.abs(W.diagonal()[:n])))
@@ -85,12 +85,12 @@ def kkt_direction(problem, x, scale):
     Returns
     -------
     p : (n,) float or None
-        The direction, rad; None if no shift up to 2^MAX_SHIFTS BETA gave a
+        The direction, rad; None if no shift up to 2^(MAX_SHIFTS - 2) BETA gave a
         descent direction of positive curvature, or the system is singular.
     gradient : (n,) float
         dE/dpsi at x (the reduced gradient), pN nm / rad.
     tau : float
-        The shift used (units of D).
+        The shift used (units of D); the last one tried where p is None.
     curvature : float
         p^T H p, the unshifted curvature along p, pN nm.
     """
@@ -103,13 +103,15 @@ def kkt_direction(problem, x, scale):
     A = jacobian.matrix()
     n, m = lifted.n, lifted.size
     area = float(y[4 * n - 1])  # A_n
-    augmented = (W + A.T @ diags(_augmentation(W, A, lifted, y, area)) @ A).tocsc()
+    augmented = (W + A.T @ diags(_augmentation(W, lifted, y, area)) @ A).tocsc()
     D = diags(numpy.concatenate([numpy.asarray(scale, float), numpy.zeros(m - n)]))
     order = _node_order(lifted)
     rhs = numpy.concatenate([-g, numpy.zeros(m - n), numpy.zeros(A.shape[0])])[order]
     tau = 0.0
     p, curvature = None, float("nan")
-    for _ in range(MAX_SHIFTS):
+    for k in range(MAX_SHIFTS):
+        if k:
+            tau = max(2.0 * tau, BETA)
         K = bmat([[augmented + tau * D, A.T], [A, None]], format="csr")[order][:, order].tocsc()
         d = _solve(K, rhs)
         if d is not None:
@@ -120,7 +122,6 @@ def kkt_direction(problem, x, scale):
             if float(g @ step[:n]) < 0.0 and curvature > 0.0:
                 p = step[:n]
                 break
-        tau = max(2.0 * tau, BETA)
     return p, g, tau, curvature
 
 

@@ -32,9 +32,13 @@ problem (docs/accuracy.md).
 
 ``method="newton"`` and ``method="lbfgs-newton"`` (:mod:`energymin.solvers.newton`)
 and ``precondition="hessian"`` use the dense Hessian of
-:func:`energymin.solvers.hessian.hessian` instead: forward differences of
-the exact gradient, n + 1 copies in one batched trace (``scheme="forward"``),
-at the cost of 3.5 gradients at 100 nodes and 50 at 400.
+:func:`energymin.solvers.hessian.minimiser_hessian` instead: below
+``STRUCTURED_FROM`` = 200 unknowns forward differences of the exact
+gradient, n + 1 copies in one batched trace (``scheme="forward"``, 3.5
+gradients at 100 nodes), from there the exact structured Hessian
+(``scheme="structured"``, 21 coloured products of the lifted energy, 2 to 4
+times cheaper from 400 nodes); beyond ``MAX_DENSE`` Newton's step comes
+from the sparse KKT system (:mod:`energymin.solvers.kkt_newton`).
 Newton needs 4 to 70 iterations over a solve's stages and loops, and (its
 factor reused while it serves) fewer Hessians; it wins at 100 nodes (the
 tether 6 times, the bleb 1.5 times) and at the tight tolerance 1e-8, which
