@@ -10,8 +10,7 @@ order, no pivoting): its factor entries and the median time of the
 factorisation, beside the median time of a whole ``kkt_direction`` (the
 coloured trace, the multipliers, W, the factorisation and the refinement).
 ``--colamd`` adds scipy's default column order with partial pivoting, for
-comparison (slow: seconds at 2000 nodes).  A measurement device: it repeats
-``kkt_direction``'s assembly with the module's own private helpers.
+comparison (slow: seconds at 2000 nodes).
 """
 
 import argparse
@@ -26,28 +25,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import measurement  # noqa: E402,F401  (puts this source tree on sys.path)
 from measurement import markdown_table  # noqa: E402
 
-import numpy  # noqa: E402
-from scipy.sparse import bmat, diags  # noqa: E402
+from scipy.sparse import bmat  # noqa: E402
 from scipy.sparse.linalg import splu  # noqa: E402
 
 from energymin.solvers import grid  # noqa: E402
 from energymin.solvers import kkt_newton as kkt  # noqa: E402
 from energymin.solvers.equilibrium import solve  # noqa: E402
-from energymin.solvers.reduced_hessian import LiftedEnergy, coloured_products, lagrangian_hessian, multipliers  # noqa: E402
 from energymin.verify import reference_problems  # noqa: E402
 
 
 def kkt_matrix(problem, x):
     """The unshifted KKT matrix in kkt_newton's node-by-node order (CSC)."""
-    lifted = LiftedEnergy(problem)
-    y = lifted.lift(x)
-    gradient, products, colour = coloured_products(lifted, y)
-    lam, _, jacobian = multipliers(lifted, y, gradient)
-    W = lagrangian_hessian(lifted, y, lam, products=(products, colour)).tocsc()
-    A = jacobian.matrix()
-    area = float(y[4 * lifted.n - 1])
-    augmented = W + A.T @ diags(kkt._augmentation(W, lifted, y, area)) @ A
-    order = kkt._node_order(lifted)
+    _, _, A, augmented, order = kkt.kkt_blocks(problem, x)
     return bmat([[augmented, A.T], [A, None]], format="csr")[order][:, order].tocsc()
 
 

@@ -42,7 +42,7 @@ from scipy.sparse.linalg import splu
 
 from energymin.solvers.reduced_hessian import LiftedEnergy, coloured_products, lagrangian_hessian, multipliers
 
-__all__ = ["kkt_direction", "BETA", "MAX_SHIFTS", "RESIDUAL"]
+__all__ = ["kkt_direction", "kkt_blocks", "BETA", "MAX_SHIFTS", "RESIDUAL"]
 
 #: First shift tried after tau = 0, in units of the diagonal estimate D.
 BETA = 1e-3
@@ -70,6 +70,41 @@ def _augmentation(W, lifted, y, area):
                               [typical / end**2]])
 
 
+def kkt_blocks(problem, x):
+    """The blocks of the KKT system at ``x``, and the order it is factorised in.
+
+    Parameters
+    ----------
+    problem : Problem or ClampedProblem
+    x : (n,) float
+        Segment angles, rad.
+
+    Returns
+    -------
+    gradient : (n,) float
+        dE/dpsi at x (the reduced gradient), pN nm / rad.
+    W : (m, m) scipy.sparse.csc_matrix
+        The Hessian of the lifted Lagrangian, m = 4 n + 1 unknowns.
+    A : (m_c, m) scipy.sparse matrix
+        The constraints' Jacobian dc/dy.
+    augmented : (m, m) scipy.sparse.csc_matrix
+        W + A^T diag(rho) A, the block the shift is added to.
+    order : (m + m_c,) int
+        The node-by-node order of the rows and columns of
+        [[augmented, A^T], [A, 0]].
+    """
+    x = numpy.asarray(x, float)
+    lifted = LiftedEnergy(problem)
+    y = lifted.lift(x)
+    gradient, products, colour = coloured_products(lifted, y)
+    lam, g, jacobian = multipliers(lifted, y, gradient)
+    W = lagrangian_hessian(lifted, y, lam, products=(products, colour)).tocsc()
+    A = jacobian.matrix()
+    area = float(y[4 * lifted.n - 1])  # A_n
+    augmented = (W + A.T @ diags(_augmentation(W, lifted, y, area)) @ A).tocsc()
+    return g, W, A, augmented, _node_order(lifted)
+
+
 def kkt_direction(problem, x, scale):
     """The (shifted) reduced Newton direction at ``x`` from the sparse KKT system.
 
@@ -94,18 +129,9 @@ def kkt_direction(problem, x, scale):
     curvature : float
         p^T H p, the unshifted curvature along p, pN nm.
     """
-    x = numpy.asarray(x, float)
-    lifted = LiftedEnergy(problem)
-    y = lifted.lift(x)
-    gradient, products, colour = coloured_products(lifted, y)
-    lam, g, jacobian = multipliers(lifted, y, gradient)
-    W = lagrangian_hessian(lifted, y, lam, products=(products, colour)).tocsc()
-    A = jacobian.matrix()
-    n, m = lifted.n, lifted.size
-    area = float(y[4 * n - 1])  # A_n
-    augmented = (W + A.T @ diags(_augmentation(W, lifted, y, area)) @ A).tocsc()
+    g, W, A, augmented, order = kkt_blocks(problem, x)
+    n, m = g.size, W.shape[0]
     D = diags(numpy.concatenate([numpy.asarray(scale, float), numpy.zeros(m - n)]))
-    order = _node_order(lifted)
     rhs = numpy.concatenate([-g, numpy.zeros(m - n), numpy.zeros(A.shape[0])])[order]
     tau = 0.0
     p, curvature = None, float("nan")
