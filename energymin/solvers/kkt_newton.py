@@ -20,8 +20,9 @@ descent direction (g . p < 0) along which the curvature p^T H p is
 positive.  An LU gives no inertia, so a positive-definite reduced Hessian
 is not checked, only the curvature along the step.
 
-*The factorisation.*  scipy's own orderings fill the factors badly (COLAMD:
-5.3e6 entries and 6.5 s at 2000 nodes on the bud).  Ordered node by node
+*The factorisation.*  scipy's own orderings fill the factors badly (COLAMD
+with partial pivoting: 1.7e7 entries and 1.1 s at 2000 nodes on the bud,
+``benchmarks/kkt_factor.py --colamd``).  Ordered node by node
 (each node's psi, R, Z, A, then its segment's three multipliers; L and the
 scale condition last) the matrix is banded but for L, and SuperLU told to
 keep the diagonal pivots (``diag_pivot_thresh=0``) keeps that band (2.7e5
