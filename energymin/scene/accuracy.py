@@ -23,6 +23,13 @@ command that made them and the times):
   pinch-off: the coat bud at C = 0.016 1/nm (neck 1.4 nm) of
   docs/cross-validation.md is 1.3e-4 from its solve_bvp reference.
 
+The 1% and 0.1% presets solve the coarse-to-fine stages before the last
+to ``solver.stage_gtol`` 1e-2 and 1e-3 (measured: half the iterations on
+the bud and the bleb, a third fewer on the tether, the worst errors
+-0.414% and -0.028%); the 0.01% preset solves every stage to its gtol, as
+a loose stage left the bleb at 1200 nodes +0.042% from its reference
+(docs/accuracy.md, "Coarse stages").
+
 A target between two presets gets the finer one. Finer than 0.01% is not
 offered; set ``mesh.nodes`` and ``solver.gtol`` yourself (the bench tables
 show what they give).
@@ -34,8 +41,8 @@ __all__ = ["PRESETS", "settings_for", "apply"]
 
 #: Relative error -> dotted scene changes, measured (docs/accuracy.md).
 PRESETS = {
-    0.01: {"mesh.nodes": 100, "solver.gtol": 1e-4},
-    0.001: {"mesh.nodes": 400, "solver.gtol": 1e-6},
+    0.01: {"mesh.nodes": 100, "solver.gtol": 1e-4, "solver.stage_gtol": 1e-2},
+    0.001: {"mesh.nodes": 400, "solver.gtol": 1e-6, "solver.stage_gtol": 1e-3},
     0.0001: {"mesh.nodes": 1200, "solver.gtol": 1e-7},
 }
 
@@ -51,8 +58,9 @@ def settings_for(target):
     Returns
     -------
     dict
-        ``{"mesh.nodes": N, "solver.gtol": g}`` of the loosest preset at
-        least as accurate as ``target``.
+        ``{"mesh.nodes": N, "solver.gtol": g}`` (and ``"solver.stage_gtol"``
+        where the preset loosens the stages) of the loosest preset at least as
+        accurate as ``target``.
 
     Raises
     ------

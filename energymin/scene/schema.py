@@ -192,6 +192,11 @@ TABLES: dict = {
                 "precondition", "str", one_of("gauss-newton", "hessian", "diagonal"), "",
                 "change of variables of the minimiser",
             ),
+            KeySpec(
+                "stage_gtol", "float", interval(0, 1e-2, left="("), "",
+                "scaled-gradient tolerance of the coarse-to-fine stages before the last "
+                "(default: gtol; never tighter than gtol)",
+            ),
         ),
         fill_defaults=True,
         doc="L-BFGS settings",

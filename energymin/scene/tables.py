@@ -213,6 +213,12 @@ class Solver:
     precondition : str
         ``"gauss-newton"`` (default), ``"hessian"`` (the finite-difference
         Hessian, made positive definite) or ``"diagonal"``.
+    stage_gtol : float or None
+        Scaled-gradient tolerance of the coarse-to-fine stages before the
+        last, in (0, 1e-2]; None (default) or a value below ``gtol``: ``gtol``.
+        Their answer only places the nodes of the next stage and starts its
+        minimisation; the ``--accuracy`` presets loosen it (docs/accuracy.md,
+        "Coarse stages").
     """
 
     gtol: float = 1e-6
@@ -220,6 +226,7 @@ class Solver:
     history: int = 40
     method: str = "lbfgs"
     precondition: str = "gauss-newton"
+    stage_gtol: Optional[float] = None
 
 
 @dataclass(frozen=True)

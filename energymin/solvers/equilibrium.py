@@ -42,10 +42,11 @@ from energymin.solvers.edge import EdgeRadius, edge_radius_of
 from energymin.solvers.mechanics import MAX_OUTER, POLE_TOL, Tally
 from energymin.solvers.problem import Problem
 from energymin.scene import scene_to_dict
+from energymin.scene.changes import with_changes
 from energymin.solvers import records
 from energymin.solvers.steady_state import COARSE_PHI_TOL, PHI_TOL, solve_on_grid
 
-__all__ = ["Equilibrium", "solve", "neck_radius", "stage_nodes", "EXHAUSTED_EDGE"]
+__all__ = ["Equilibrium", "solve", "neck_radius", "stage_nodes", "stage_gtol", "EXHAUSTED_EDGE"]
 
 #: An edge radius below this fraction of the flat patch radius is reported:
 #: the fixed-area patch has lent most of its area and no longer stands for an
@@ -93,7 +94,10 @@ class Equilibrium:
         condition (``membrane.edge = "paper"``) in the last stage, all
         linker and pole iterations included; None for ``"frame"``.
     stages : list of dict
-        Nodes, iterations and convergence of each coarse-to-fine stage.
+        Nodes, iterations and convergence (scaled gradient) of each
+        coarse-to-fine stage; ``"tightened": True`` on a stage solved to
+        ``solver.stage_gtol`` and then again to ``solver.gtol`` because its
+        resampled profile could not start the next stage.
     wall_time_s : float
     message : str
     hessian_products : int
@@ -332,15 +336,27 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
     stages = []
     stop = None  # why the stages ended before the last one: a _Stop
     sol = None  # the last stage's GridSolution
+    loose = False  # whether the last stage was solved to a looser stage_gtol
+    tightened = False  # a loose stage could not start the next: the rest are solved to gtol
     for i, count in enumerate(counts):
         if sol is not None or dt.size != count:
-            if adaptive and sol is not None:
-                p = sol.problem.profile(x)
-                dt_new = grid.adapted(p.s, p.c1, count, edges=grid.material_edges(scene, p.s, p.r, p.a_node))
-            else:
-                dt_new = grid.uniform(count)
-            x_new = grid.resample_angles(dt, x, dt_new)
-            if sol is not None and not Problem(dt_new, scene.membrane.area).admissible(x_new):
+            dt_new, x_new = _next_nodes(scene, sol, dt, x, count, adaptive)
+            fits = sol is None or Problem(dt_new, scene.membrane.area).admissible(x_new)
+            if not fits and loose:
+                # The loosely solved stage cannot start the next one (its
+                # resampled profile crosses the axis): solve it to
+                # solver.gtol on its own nodes, place the next from that, and
+                # solve the stages left to gtol as well.
+                tightened = True
+                before = tally.iterations
+                sol = solve_on_grid(scene, dt, x, tally=tally, phi=phi, phi_start=sol.phi, coat=coat,
+                                    multiplier=multiplier, phi_tol=COARSE_PHI_TOL)
+                x, multiplier = sol.minimum.x, sol.multiplier
+                stages[-1] = {**_stage_record(stages[-1]["nodes"], stages[-1]["iterations"] + tally.iterations - before,
+                                              sol), "tightened": True}
+                dt_new, x_new = _next_nodes(scene, sol, dt, x, count, adaptive)
+                fits = Problem(dt_new, scene.membrane.area).admissible(x_new)
+            if not fits:
                 # A neck narrower than the new spacing: the resampled profile
                 # passes through the axis.  Keep the last stage's solution.
                 stop = _Stop("resample", nodes=count + 1)
@@ -350,17 +366,14 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         tally.edge_iterations = 0
         tally.pole_iterations = 0
         final = i == len(counts) - 1
-        sol = solve_on_grid(scene, dt, x, tally=tally, phi=phi, phi_start=None if sol is None else sol.phi,
+        # A stage before the last only places the next one's nodes and starts
+        # it: solved to solver.stage_gtol (docs/accuracy.md, "Coarse stages").
+        stage_scene = scene if final or tightened else _coarse(scene)
+        loose = stage_scene is not scene
+        sol = solve_on_grid(stage_scene, dt, x, tally=tally, phi=phi, phi_start=None if sol is None else sol.phi,
                             coat=coat, multiplier=multiplier, phi_tol=PHI_TOL if final else COARSE_PHI_TOL)
         x, multiplier = sol.minimum.x, sol.multiplier
-        stages.append(
-            {
-                "nodes": count + 1,
-                "iterations": tally.iterations - before,
-                "converged": bool(sol.minimum.converged and sol.loops_met),
-                "scaled_gradient": sol.minimum.scaled_gradient,
-            }
-        )
+        stages.append(_stage_record(count + 1, tally.iterations - before, sol))
         if progress is not None:
             progress(f"stage {len(stages)}/{len(counts)}: {count + 1} nodes, {stages[-1]['iterations']} iterations")
         if final:
@@ -393,6 +406,42 @@ class _Stop:
     nodes: int = 0
 
 
+
+
+def _next_nodes(scene, sol, dt, x, count, adaptive):
+    """The node distribution of the next stage (adapted to the last stage's
+    solution, or uniform) and the angles resampled onto it: (count,) each."""
+    if adaptive and sol is not None:
+        p = sol.problem.profile(x)
+        dt_new = grid.adapted(p.s, p.c1, count, edges=grid.material_edges(scene, p.s, p.r, p.a_node))
+    else:
+        dt_new = grid.uniform(count)
+    return dt_new, grid.resample_angles(dt, x, dt_new)
+
+
+def _stage_record(nodes, iterations, sol):
+    """One entry of :attr:`Equilibrium.stages`."""
+    return {
+        "nodes": nodes,
+        "iterations": iterations,
+        "converged": bool(sol.minimum.converged and sol.loops_met),
+        "scaled_gradient": sol.minimum.scaled_gradient,
+    }
+
+
+def stage_gtol(solver):
+    """The tolerance of the stages before the last: ``solver.stage_gtol`` (None: ``solver.gtol``),
+    never tighter than ``solver.gtol``."""
+    return solver.gtol if solver.stage_gtol is None else max(solver.stage_gtol, solver.gtol)
+
+
+def _coarse(scene):
+    """The scene solved by a stage before the last: ``solver.gtol`` loosened to :func:`stage_gtol`."""
+    s = scene.solver
+    loose = stage_gtol(s)
+    if loose <= s.gtol:
+        return scene
+    return with_changes(scene, {"solver.gtol": loose, "solver.stage_gtol": loose})
 
 
 def _edge_fraction(scene, profile):

@@ -1,0 +1,75 @@
+"""The coarse-to-fine stages and their tolerance ``solver.stage_gtol``.
+
+A stage before the last only places the next stage's nodes and starts its
+minimisation, so it may be solved loosely; the last stage is solved to
+``solver.gtol`` whatever the earlier ones did.  Checked against closed forms
+(the tether's force and radius, the small force's pole height) and against
+the same scene solved with every stage at ``gtol``.
+"""
+
+import pytest
+
+from energymin.physics import closed_forms
+from energymin.scene import with_changes
+from energymin.solvers.equilibrium import solve, stage_gtol
+from energymin.verify.extremes import FAST
+from energymin.verify.reference_problems import SMALL_FORCE, small_force, tether
+
+
+def test_stage_gtol_defaults_to_gtol_and_never_undercuts_it():
+    s = tether(60).solver
+    assert s.stage_gtol is None and stage_gtol(s) == s.gtol
+    loose = with_changes(tether(60), {"solver.gtol": 1e-4, "solver.stage_gtol": 1e-2}).solver
+    assert stage_gtol(loose) == 1e-2
+    tight = with_changes(tether(60), {"solver.gtol": 1e-4, "solver.stage_gtol": 1e-6}).solver
+    assert stage_gtol(tight) == 1e-4
+
+
+def test_loose_stages_end_at_gtol_with_the_closed_form_tether():
+    """The tether at the 1% preset's settings with stages at 1e-2: every stage
+    but the last stops at 1e-2, the last at gtol, and the force and radius are
+    the closed forms' to the 1% the preset promises."""
+    sc = with_changes(tether(100), {"solver.gtol": 1e-4, "solver.stage_gtol": 1e-2})
+    eq = solve(sc)
+    assert eq.converged, eq.message
+    assert len(eq.stages) >= 2
+    assert all(1e-4 < st["scaled_gradient"] <= 1e-2 for st in eq.stages[:-1])
+    assert eq.stages[-1]["scaled_gradient"] <= 1e-4
+    m = sc.membrane
+    assert eq.pole_force == pytest.approx(closed_forms.tether_force(m.kappa, m.tension), rel=1e-2)
+
+
+def test_loose_stages_keep_the_discretisation_error_of_the_small_force():
+    """From a flat start (three stages, then the adapted one), loose stages
+    change the final nodes but not the accuracy: the pole height is the
+    clamped-disc closed form's to the same 1% either way, and the two answers
+    agree to the discretisation error (not to gtol: their nodes differ)."""
+    sc = with_changes(small_force(100), {"solver.gtol": 1e-6})
+    tight = solve(with_changes(sc, {"solver.stage_gtol": 1e-6}))
+    loose = solve(with_changes(sc, {"solver.stage_gtol": 1e-3}))
+    assert tight.converged and loose.converged
+    for eq in (tight, loose):
+        m = eq.scene.membrane
+        exact = closed_forms.point_force_height_disc(SMALL_FORCE, m.kappa, m.tension, float(eq.profile.r[-1]))
+        assert eq.pole_height == pytest.approx(exact, rel=1e-2)
+    assert loose.pole_height == pytest.approx(tight.pole_height, rel=1e-3)
+
+
+def test_a_loose_stage_that_cannot_start_the_next_is_tightened():
+    """The extremes suite's coat C = 0.03 1/nm, kappa 150 kBT, lambda 0.1:
+    solved to 1e-3, its first stage resampled onto the next stage's nodes
+    passes through the axis (the solve stopped there before the fallback).
+    That stage is then solved to gtol, the stages left as well, and the solve
+    converges.  This scene's equilibrium at 100 nodes depends on the path by
+    more than gtol says (thousands of iterations in a flat valley: energies
+    5002.7, 5024.2 and 5074.3 pN nm with the stages at 1e-7, 1e-5 and 1e-4,
+    measured 2026-12-22), so the energies are compared to 0.5%."""
+    case = next(c for c in FAST if c.name == "coat C=0.03 kappa=150kBT lambda=0.1")
+    sc = case.scene()
+    tight = solve(sc)
+    loose = solve(with_changes(sc, {"solver.stage_gtol": 1e-3}))
+    assert tight.converged, tight.message
+    assert loose.converged, loose.message
+    assert loose.stages[0].get("tightened")
+    assert all(st["scaled_gradient"] <= sc.solver.gtol for st in loose.stages)
+    assert loose.energy["total"] == pytest.approx(tight.energy["total"], rel=5e-3)
