@@ -1,6 +1,5 @@
-"""``python -m energymin``: the command line, :func:`energymin.app.cli.main`."""
+"""``python -m energymin``: the command line, :func:`energymin.app.cli.console`."""
 
-from energymin.app.cli import main
-import sys
+from energymin.app.cli import console
 
-sys.exit(main())
+console()

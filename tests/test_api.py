@@ -2,6 +2,7 @@
 values and frames, the kinetics and sweeps without folder bookkeeping, a cold start
 that loads neither scipy nor matplotlib, and docs/api.md kept current."""
 
+import gc
 import importlib.util
 import json
 import os
@@ -101,6 +102,96 @@ def test_a_cold_start_loads_neither_scipy_nor_matplotlib():
     assert report["code"] == 0
     assert report["import"] == []
     assert report["check"] == ["numpy"]
+
+
+#: Runs ``energymin ARGS`` (or, with ``solve`` first, the quick start's solve) as a new
+#: process does and prints its exit code and the heavy packages it loaded.
+LOADED = """
+import contextlib, io, json, runpy, sys
+heavy = ("scipy", "autograd", "matplotlib", "trimesh", "meshio", "pandas", "dask")
+code = None
+with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+    if sys.argv[1] == "solve":
+        import energymin
+        from energymin.scene import accuracy
+        eq = energymin.solve(accuracy.apply(energymin.load_scene(sys.argv[2]), 0.01))
+        eq.to_dict()
+        code = 0 if eq.converged else 1
+    else:
+        sys.argv = ["energymin", *sys.argv[1:]]
+        try:
+            runpy.run_module("energymin", run_name="__main__")
+        except SystemExit as exc:
+            code = exc.code
+print(json.dumps({"code": code, "loaded": sorted({m.split(".")[0] for m in sys.modules} & set(heavy))}))
+"""
+
+
+def _loaded(*args):
+    proc = subprocess.run([sys.executable, "-c", LOADED, *map(str, args)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    return report["code"], set(report["loaded"])
+
+
+def test_each_command_loads_only_the_heavy_packages_it_uses(tether, tmp_path):
+    """trimesh and meshio only where meshes are written; scipy and autograd only where a profile is solved or measured."""
+    folder = tmp_path / "run"
+    write_run(tether[1], folder)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TETHER.read_text().replace("kappa = 370.26", "kappa = -1.0"))
+    code, loaded = _loaded("solve", TETHER)  # the quick start: a solve, no files
+    assert code == 0 and not loaded & {"trimesh", "meshio", "matplotlib", "pandas", "dask"}
+    # a scene or an output folder refused (exit 2) before the solver and the writers load
+    assert _loaded("run", bad, "-o", tmp_path / "out") == (2, set())
+    assert _loaded("run", TETHER, "-o", TETHER / "out") == (2, set())  # a parent that is a file
+    code, loaded = _loaded("plot", folder)  # figures from files: matplotlib only
+    assert code == 0 and loaded == {"matplotlib"}
+    code, loaded = _loaded("compare", folder, folder)  # energies of profiles: no meshes
+    assert code == 0 and not loaded & {"trimesh", "meshio"}
+
+
+#: ``energymin run ARGS`` as a new process runs it, with the collector's state recorded at the solve.
+COLLECTOR = """
+import gc, json, runpy, sys
+import energymin.app.run as run_module
+seen = {}
+solve = run_module.solve
+def watched(*args, **kwargs):
+    seen.update(enabled=gc.isenabled(), frozen=gc.get_freeze_count(), scanned=len(gc.get_objects()))
+    return solve(*args, **kwargs)
+run_module.solve = watched
+sys.argv = ["energymin", "run", *sys.argv[1:]]
+try:
+    runpy.run_module("energymin", run_name="__main__")
+except SystemExit as exc:
+    seen["code"] = exc.code
+print(json.dumps(seen))
+"""
+
+
+def test_the_command_line_process_solves_with_its_modules_frozen_and_writes_the_same_files(tmp_path):
+    """energymin.app.collector: in a process of its own a run solves with the collector on, the objects
+    of the modules it imported out of the collector's scans, and writes the files main() writes in-process."""
+    from energymin.app import cli
+
+    args = [TETHER, "--accuracy", "0.01", "--quiet", "-o"]
+    proc = subprocess.run([sys.executable, "-c", COLLECTOR, *map(str, args), str(tmp_path / "process")], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    seen = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert seen["code"] == 0 and seen["enabled"]
+    assert seen["frozen"] > 10 * seen["scanned"]  # numpy, scipy, autograd, trimesh, energymin: tens of thousands
+    frozen_before = gc.get_freeze_count()
+    assert cli.main(["run", *map(str, args), str(tmp_path / "in_process")]) == 0
+    assert gc.isenabled() and gc.get_freeze_count() == frozen_before  # main() called from Python freezes nothing
+    for name in ("profile.csv", "shape.ply", "shape.glb", "shape.vtk"):
+        assert (tmp_path / "process" / name).read_bytes() == (tmp_path / "in_process" / name).read_bytes(), name
+    summaries = [json.loads((tmp_path / where / "summary.json").read_text()) for where in ("process", "in_process")]
+    for summary in summaries:
+        assert summary.pop("wall_time_s") > 0
+    assert summaries[0] == summaries[1]
 
 
 def test_equilibrium_to_dict_carries_its_numbers_through_json(tether):

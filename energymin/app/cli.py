@@ -29,6 +29,7 @@ import sys
 from pathlib import Path
 
 from energymin import __version__
+from energymin.app import collector
 
 EXIT_OK, EXIT_NOT_CONVERGED, EXIT_BAD_INPUT = 0, 1, 2
 #: Ctrl-C (SIGINT): the shell's convention, 128 + 2.
@@ -126,8 +127,6 @@ def _cmd_check(args):
 
 
 def _cmd_run(args):
-    from energymin.app.run import run_scene  # lazy: each command loads only what it uses (start-up time)
-
     scene = _load(args.scene, args.nodes)
     if args.accuracy is not None:
         from energymin.scene.accuracy import settings_for  # lazy: each command loads only what it uses (start-up time)
@@ -150,6 +149,8 @@ def _cmd_run(args):
         return _run_kinetics(scene, outdir, args, say)
     if args.resume:
         say("--resume: a static scene has nothing to resume; solving it")
+    with collector.command_imports():  # after the checks: a bad scene or folder is refused without them
+        from energymin.app.run import run_scene  # lazy: each command loads only what it uses (start-up time)
     eq, summary = run_scene(scene, outdir, progress=say, overwrite=args.overwrite)
     e = summary["energy"]
     say(
@@ -170,10 +171,11 @@ def _cmd_run(args):
 
 
 def _run_kinetics(scene, outdir, args, say):
-    from energymin.app.simulate import run_kinetics  # lazy: each command loads only what it uses (start-up time)
-    from energymin.output.checkpoint import work_folder  # lazy: each command loads only what it uses (start-up time)
-    from energymin.output.names import CHECKPOINT_FILE as CHECKPOINT  # lazy: each command loads only what it uses (start-up time)
-    from energymin.output.provenance import finished_run  # lazy: each command loads only what it uses (start-up time)
+    with collector.command_imports():
+        from energymin.app.simulate import run_kinetics  # lazy: each command loads only what it uses (start-up time)
+        from energymin.output.checkpoint import work_folder  # lazy: each command loads only what it uses (start-up time)
+        from energymin.output.names import CHECKPOINT_FILE as CHECKPOINT  # lazy: each command loads only what it uses (start-up time)
+        from energymin.output.provenance import finished_run  # lazy: each command loads only what it uses (start-up time)
 
     if (args.resume and not args.overwrite and not (work_folder(outdir) / CHECKPOINT).exists()
             and finished_run(outdir, scene)):  # raises when it is a run of another scene
@@ -195,7 +197,8 @@ def _run_kinetics(scene, outdir, args, say):
 
 
 def _cmd_plot(args):
-    from energymin.output.plot import PlotInputError, plot_run, plot_sweep  # lazy: each command loads only what it uses (start-up time)
+    with collector.command_imports():
+        from energymin.output.plot import PlotInputError, plot_run, plot_sweep  # lazy: each command loads only what it uses (start-up time)
 
     folder = Path(args.outdir)
     if not folder.is_dir():
@@ -274,8 +277,9 @@ def _bench_settings(args):
 
 
 def _cmd_bench(args):
-    from energymin.verify import bench  # lazy: each command loads only what it uses (start-up time)
-    from energymin.verify.reference_problems import PROBLEMS  # lazy: each command loads only what it uses (start-up time)
+    with collector.command_imports():
+        from energymin.verify import bench  # lazy: each command loads only what it uses (start-up time)
+        from energymin.verify.reference_problems import PROBLEMS  # lazy: each command loads only what it uses (start-up time)
 
     problems = [v.strip() for v in args.problems.split(",") if v.strip()]
     try:
@@ -322,7 +326,8 @@ def _cmd_bench(args):
 
 
 def _cmd_compare(args):
-    from energymin.verify.compare import cli  # lazy: each command loads only what it uses (start-up time)
+    with collector.command_imports():
+        from energymin.verify.compare import cli  # lazy: each command loads only what it uses (start-up time)
 
     for option in ("plot", "json"):
         if getattr(args, option):
@@ -334,8 +339,9 @@ def _cmd_compare(args):
 
 
 def _cmd_bvp(args):
-    from energymin.verify.bvp import EDGE_ALIASES, BvpError, check_static  # lazy: each command loads only what it uses (start-up time)
-    from energymin.verify.bvp_run import BvpFailed, run_bvp  # lazy: each command loads only what it uses (start-up time)
+    with collector.command_imports():
+        from energymin.verify.bvp import EDGE_ALIASES, BvpError, check_static  # lazy: each command loads only what it uses (start-up time)
+        from energymin.verify.bvp_run import BvpFailed, run_bvp  # lazy: each command loads only what it uses (start-up time)
 
     scene = _load(args.scene, args.nodes)
     edge = args.edge
@@ -579,5 +585,15 @@ def main(argv=None):
         return EXIT_NOT_CONVERGED
 
 
-if __name__ == "__main__":
+def console():
+    """The process entry of the ``energymin`` script and ``python -m energymin``: :func:`main`, then exit.
+
+    The process runs one command and ends, so the modules that command imports are
+    left out of the garbage collector's later scans (:mod:`energymin.app.collector`).
+    """
+    collector.command_process()
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    console()
