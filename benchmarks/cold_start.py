@@ -1,15 +1,25 @@
-"""Cold start: wall time of ``import energymin`` and of ``energymin check``, medians of runs.
+"""Cold start: wall time of new processes (``import energymin``, ``energymin check``, ``energymin run``), medians.
 
-    python benchmarks/cold_start.py [--repeats 5] [--scene examples/tether/tether.toml] [--tree PATH ...]
+    python benchmarks/cold_start.py [--repeats 7] [--scene examples/tether/tether.toml] [--tree PATH ...]
 
 Each run is a new Python process (``sys.executable``) with ``PYTHONPATH`` set
-to a source tree, so nothing is cached in the interpreter; the runs of the
-trees alternate, so that a busy machine slows them alike.  ``--tree`` adds
-another checkout to compare with, e.g. an earlier commit unpacked by
-``git archive COMMIT energymin examples | tar -x -C /tmp/old``.  The
-heavy packages each command loads are listed beside its time (the public
-face and the command line are meant to start without scipy or matplotlib:
-tests/test_api.py asserts it).
+to a source tree, so nothing is cached in the interpreter; the commands and
+the trees alternate, so that a busy machine slows them alike.  ``--tree``
+adds another checkout to compare with, e.g. an earlier commit unpacked by
+``git archive COMMIT energymin examples | tar -x -C /tmp/old``.  Commands:
+
+* ``imports``: ``python -c`` :data:`IMPORTS`, the yardstick of the cold-start
+  target of issue 15 (benchmarks/targets.py, its cold row);
+* ``import energymin`` and ``energymin check SCENE``;
+* ``energymin run SCENE --accuracy 0.01 --quiet`` (the targets' cold row):
+  the process, its solve (summary.json's ``wall_time_s``) and the rest,
+  start-up and writing, which the row compares with ``imports``;
+* ``README``: the README's first command, ``energymin run SCENE -o OUT &&
+  energymin plot OUT`` (the scene's own nodes), the two processes together.
+
+The heavy packages that ``import energymin`` and ``energymin check`` load
+are listed beside their times (the public face and the command line are
+meant to start without scipy or matplotlib: tests/test_api.py asserts it).
 """
 
 import argparse
@@ -18,10 +28,13 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The libraries a cold ``energymin run`` is measured against (issue 15: within 0.3 s of importing them).
+IMPORTS = "import numpy, scipy.optimize, scipy.linalg, autograd, matplotlib"
 HEAVY = ("numpy", "scipy", "matplotlib", "autograd", "trimesh", "pandas")
 #: Prints the heavy packages loaded after the command (stdout silenced up to then).
 PROBE = """
@@ -39,45 +52,87 @@ print(json.dumps(sorted({m.split(".")[0] for m in sys.modules} & set(%r))))
 """ % (HEAVY,)
 
 
-def _commands(scene):
-    return {"import energymin": ["-c", "import energymin"],
-            "energymin check": ["-m", "energymin", "check", scene]}
+def tree_env(tree, blas=None):
+    """The environment of a process that runs ``tree``'s energymin (BLAS threads limited when ``blas``)."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    if blas is not None:
+        env["OPENBLAS_NUM_THREADS"] = str(blas)
+    return env
+
+
+def process_time(args, tree, env):
+    """Wall time (s) of ``python ARGS`` run in ``tree``, output discarded."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, *args], cwd=tree, env=env, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL, check=True)
+    return time.perf_counter() - start
+
+
+def cold_run(tree, env, scene):
+    """One cold ``energymin run SCENE --accuracy 0.01 --quiet``: (process s, its solve s)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out"
+        t = process_time(["-m", "energymin", "run", str(scene), "-o", str(out), "--quiet", "--accuracy", "0.01"],
+                         tree, env)
+        return t, json.loads((out / "summary.json").read_text())["wall_time_s"]
+
+
+def readme_run(tree, env, scene):
+    """The README's first command, ``energymin run SCENE -o OUT && energymin plot OUT``: wall time (s)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = str(Path(tmp) / "out")
+        return (process_time(["-m", "energymin", "run", str(scene), "-o", out], tree, env)
+                + process_time(["-m", "energymin", "plot", out], tree, env))
 
 
 def measure(trees, scene, repeats):
-    """Wall times, (tree, command) -> list of s, and the heavy packages each command loads."""
-    times = {(t, c): [] for t in trees for c in _commands(scene)}
+    """Wall times per (tree, command), the run's solves per tree, and the heavy packages loaded."""
+    commands = {"imports": lambda tree, env: process_time(["-c", IMPORTS], tree, env),
+                "import energymin": lambda tree, env: process_time(["-c", "import energymin"], tree, env),
+                "energymin check": lambda tree, env: process_time(["-m", "energymin", "check", scene], tree, env),
+                "energymin run": lambda tree, env: cold_run(tree, env, scene),
+                "README": lambda tree, env: readme_run(tree, env, scene)}
+    times = {(t, c): [] for t in trees for c in commands}
+    solves = {t: [] for t in trees}
     for _ in range(repeats):
         for tree in trees:
-            env = dict(os.environ, PYTHONPATH=str(tree))
-            for name, args in _commands(scene).items():
-                start = time.perf_counter()
-                subprocess.run([sys.executable, *args], cwd=tree, env=env, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.DEVNULL, check=True)
-                times[tree, name].append(time.perf_counter() - start)
+            env = tree_env(tree)
+            for name, command in commands.items():
+                value = command(tree, env)
+                if name == "energymin run":
+                    value, solve = value
+                    solves[tree].append(solve)
+                times[tree, name].append(value)
     loaded = {}
     for tree in trees:
-        env = dict(os.environ, PYTHONPATH=str(tree))
         for name, extra in (("import energymin", []), ("energymin check", [scene])):
-            out = subprocess.run([sys.executable, "-c", PROBE, *extra], cwd=tree, env=env, capture_output=True,
-                                 text=True, check=True).stdout
+            out = subprocess.run([sys.executable, "-c", PROBE, *extra], cwd=tree, env=tree_env(tree),
+                                 capture_output=True, text=True, check=True).stdout
             loaded[tree, name] = json.loads(out.strip().splitlines()[-1])
-    return times, loaded
+    return times, solves, loaded
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--scene", default="examples/tether/tether.toml", help="relative to each tree")
     ap.add_argument("--tree", action="append", default=[], help="another source tree to time (repeatable)")
     args = ap.parse_args(argv)
     trees = [ROOT] + [Path(t).resolve() for t in args.tree]
-    times, loaded = measure(trees, args.scene, args.repeats)
+    print(f"load average at the start {', '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    times, solves, loaded = measure(trees, args.scene, args.repeats)
     for (tree, name), values in times.items():
         runs = ", ".join(f"{v:.3f}" for v in values)
-        print(f"{tree}  {name:17s} median {statistics.median(values):.3f} s ({runs}); "
-              f"loads {', '.join(loaded[tree, name]) or 'none of ' + '/'.join(HEAVY)}")
-    print(f"load average {', '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+        line = f"{tree}  {name:17s} median {statistics.median(values):.3f} s ({runs})"
+        if (tree, name) in loaded:
+            line += f"; loads {', '.join(loaded[tree, name]) or 'none of ' + '/'.join(HEAVY)}"
+        if name == "energymin run":
+            startup = [t - s for t, s in zip(values, solves[tree])]
+            excess = statistics.median(startup) - statistics.median(times[tree, "imports"])
+            line += (f"; its solve {statistics.median(solves[tree]):.3f} s, start-up and writing "
+                     f"{statistics.median(startup):.3f} s: {excess:+.3f} s over the imports")
+        print(line)
+    print(f"load average at the end {', '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
     return 0
 
 

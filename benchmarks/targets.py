@@ -35,10 +35,7 @@ mean nothing.
 """
 
 import argparse
-import json
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -48,6 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import measurement  # noqa: E402  (puts this source tree on sys.path)
 from measurement import ROOT, markdown_table  # noqa: E402
+from cold_start import IMPORTS, cold_run, process_time, tree_env  # noqa: E402
 
 from energymin.app import simulate as simulate_module  # noqa: E402
 from energymin.scene import load_scene, with_changes  # noqa: E402
@@ -67,7 +65,6 @@ WT_SCENE = ROOT / "examples" / "wt_bud" / "wt_bud.toml"
 WT_TARGET = 0.5
 COLD_SCENE = ROOT / "examples" / "tether" / "tether.toml"
 COLD_TARGET = 0.3
-IMPORTS = "import numpy, scipy.optimize, scipy.linalg, autograd, matplotlib"
 REFERENCE_GTOL = 1e-8
 
 
@@ -163,7 +160,7 @@ def wt_row(repeats, overrides, quick, progress=_say):
         for _ in range(repeats):
             with tempfile.TemporaryDirectory() as tmp:
                 args = ["-m", "energymin", "run", str(WT_SCENE), "-o", str(Path(tmp) / "out"), "--quiet"]
-                process.append(_process_time(args)[0])
+                process.append(process_time(args, ROOT, tree_env(ROOT)))
     med = statistics.median(solve_s)
     measured = (f"solves {med:.3f} s (runs {', '.join(f'{t:.2f}' for t in solve_s)}); time loop "
                 f"{statistics.median(loop_s):.3f} s; {steps} steps, {stop}")
@@ -175,26 +172,15 @@ def wt_row(repeats, overrides, quick, progress=_say):
             "measured": measured, "met": "yes" if med <= WT_TARGET else "no"}
 
 
-def _process_time(args, env=None):
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, *args], cwd=ROOT, env=env or dict(os.environ, PYTHONPATH=str(ROOT)),
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
-    return time.perf_counter() - t0, None
-
-
 def cold_row(repeats, blas, progress=_say):
     """A cold `energymin run` (minus its own solve) against the import of the four libraries, alternating."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    if blas is not None:
-        env["OPENBLAS_NUM_THREADS"] = str(blas)
+    env = tree_env(ROOT, blas)
     runs, solves, imports = [], [], []
     for _ in range(repeats):
-        imports.append(_process_time(["-c", IMPORTS], env)[0])
-        with tempfile.TemporaryDirectory() as tmp:
-            out = Path(tmp) / "out"
-            runs.append(_process_time(["-m", "energymin", "run", str(COLD_SCENE), "-o", str(out), "--quiet",
-                                       "--accuracy", "0.01"], env)[0])
-            solves.append(json.loads((out / "summary.json").read_text())["wall_time_s"])
+        imports.append(process_time(["-c", IMPORTS], ROOT, env))
+        run, solve_s = cold_run(ROOT, env, COLD_SCENE)
+        runs.append(run)
+        solves.append(solve_s)
     run_m, imp_m = statistics.median(runs), statistics.median(imports)
     startup = statistics.median([r - s for r, s in zip(runs, solves)])
     excess = startup - imp_m
