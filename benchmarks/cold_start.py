@@ -17,6 +17,9 @@ adds another checkout to compare with, e.g. an earlier commit unpacked by
 * ``README``: the README's first command, ``energymin run SCENE -o OUT &&
   energymin plot OUT`` (the scene's own nodes), the two processes together.
 
+Each time is given as wall time and as the CPU time (user and system) of
+the process, which a busy machine inflates less.
+
 The heavy packages that ``import energymin`` and ``energymin check`` load
 are listed beside their times (the public face and the command line are
 meant to start without scipy or matplotlib: tests/test_api.py asserts it).
@@ -25,6 +28,7 @@ meant to start without scipy or matplotlib: tests/test_api.py asserts it).
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -60,36 +64,45 @@ def tree_env(tree, blas=None):
     return env
 
 
-def process_time(args, tree, env):
-    """Wall time (s) of ``python ARGS`` run in ``tree``, output discarded."""
+def process_cost(args, tree, env):
+    """Wall and CPU (user + system) time (s) of ``python ARGS`` run in ``tree``, output discarded."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run([sys.executable, *args], cwd=tree, env=env, stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL, check=True)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def process_time(args, tree, env):
+    """Wall time (s) of ``python ARGS`` run in ``tree``, output discarded."""
+    return process_cost(args, tree, env)[0]
 
 
 def cold_run(tree, env, scene):
-    """One cold ``energymin run SCENE --accuracy 0.01 --quiet``: (process s, its solve s)."""
+    """One cold ``energymin run SCENE --accuracy 0.01 --quiet``: (process wall s, process CPU s, its solve s)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
-        t = process_time(["-m", "energymin", "run", str(scene), "-o", str(out), "--quiet", "--accuracy", "0.01"],
-                         tree, env)
-        return t, json.loads((out / "summary.json").read_text())["wall_time_s"]
+        wall, cpu = process_cost(["-m", "energymin", "run", str(scene), "-o", str(out), "--quiet", "--accuracy",
+                                  "0.01"], tree, env)
+        return wall, cpu, json.loads((out / "summary.json").read_text())["wall_time_s"]
 
 
 def readme_run(tree, env, scene):
-    """The README's first command, ``energymin run SCENE -o OUT && energymin plot OUT``: wall time (s)."""
+    """The README's first command, ``energymin run SCENE -o OUT && energymin plot OUT``: (wall s, CPU s)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = str(Path(tmp) / "out")
-        return (process_time(["-m", "energymin", "run", str(scene), "-o", out], tree, env)
-                + process_time(["-m", "energymin", "plot", out], tree, env))
+        run = process_cost(["-m", "energymin", "run", str(scene), "-o", out], tree, env)
+        plot = process_cost(["-m", "energymin", "plot", out], tree, env)
+        return run[0] + plot[0], run[1] + plot[1]
 
 
 def measure(trees, scene, repeats):
-    """Wall times per (tree, command), the run's solves per tree, and the heavy packages loaded."""
-    commands = {"imports": lambda tree, env: process_time(["-c", IMPORTS], tree, env),
-                "import energymin": lambda tree, env: process_time(["-c", "import energymin"], tree, env),
-                "energymin check": lambda tree, env: process_time(["-m", "energymin", "check", scene], tree, env),
+    """(wall, CPU) times per (tree, command), the run's solves per tree, and the heavy packages loaded."""
+    commands = {"imports": lambda tree, env: process_cost(["-c", IMPORTS], tree, env),
+                "import energymin": lambda tree, env: process_cost(["-c", "import energymin"], tree, env),
+                "energymin check": lambda tree, env: process_cost(["-m", "energymin", "check", scene], tree, env),
                 "energymin run": lambda tree, env: cold_run(tree, env, scene),
                 "README": lambda tree, env: readme_run(tree, env, scene)}
     times = {(t, c): [] for t in trees for c in commands}
@@ -100,7 +113,7 @@ def measure(trees, scene, repeats):
             for name, command in commands.items():
                 value = command(tree, env)
                 if name == "energymin run":
-                    value, solve = value
+                    *value, solve = value
                     solves[tree].append(solve)
                 times[tree, name].append(value)
     loaded = {}
@@ -121,14 +134,16 @@ def main(argv=None):
     trees = [ROOT] + [Path(t).resolve() for t in args.tree]
     print(f"load average at the start {', '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
     times, solves, loaded = measure(trees, args.scene, args.repeats)
-    for (tree, name), values in times.items():
+    for (tree, name), costs in times.items():
+        values = [wall for wall, _ in costs]
         runs = ", ".join(f"{v:.3f}" for v in values)
-        line = f"{tree}  {name:17s} median {statistics.median(values):.3f} s ({runs})"
+        line = (f"{tree}  {name:17s} median {statistics.median(values):.3f} s ({runs}), "
+                f"CPU {statistics.median(cpu for _, cpu in costs):.3f} s")
         if (tree, name) in loaded:
             line += f"; loads {', '.join(loaded[tree, name]) or 'none of ' + '/'.join(HEAVY)}"
         if name == "energymin run":
             startup = [t - s for t, s in zip(values, solves[tree])]
-            excess = statistics.median(startup) - statistics.median(times[tree, "imports"])
+            excess = statistics.median(startup) - statistics.median(wall for wall, _ in times[tree, "imports"])
             line += (f"; its solve {statistics.median(solves[tree]):.3f} s, start-up and writing "
                      f"{statistics.median(startup):.3f} s: {excess:+.3f} s over the imports")
         print(line)

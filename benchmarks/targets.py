@@ -178,7 +178,7 @@ def cold_row(repeats, blas, progress=_say):
     runs, solves, imports = [], [], []
     for _ in range(repeats):
         imports.append(process_time(["-c", IMPORTS], ROOT, env))
-        run, solve_s = cold_run(ROOT, env, COLD_SCENE)
+        run, _, solve_s = cold_run(ROOT, env, COLD_SCENE)
         runs.append(run)
         solves.append(solve_s)
     run_m, imp_m = statistics.median(runs), statistics.median(imports)
