@@ -117,3 +117,16 @@ def test_kkt_factor_keeps_the_band(capsys):
     lu = [int(r[4]) for r in rows]
     kkt_entries = [int(r[3]) for r in rows]
     assert lu[1] / lu[0] < 2.2 and all(f < 4 * k for f, k in zip(lu, kkt_entries))
+
+
+def test_stage_tolerance_quick(tmp_path):
+    """Both stage settings of each row solve the problem to the preset's accuracy."""
+    script = load_script(BENCHMARKS / "stage_tolerance.py", "stage_tolerance")
+    md = tmp_path / "stages.md"
+    assert script.main(["--quick", "--markdown", str(md)]) == 0
+    rows = _table(md.read_text(), "preset")
+    assert [(r[1], r[2]) for r in rows] == [("small_force", "gtol 0.0001"), ("small_force", "0.01"),
+                                           ("bud", "gtol 0.0001"), ("bud", "0.01")]
+    for r in rows:
+        assert r[-1].startswith("yes")
+        assert abs(float(r[6].split("%")[0])) < 1.0  # the 1% preset's promise, in percent
