@@ -60,3 +60,17 @@ def test_stiff_linker_steady_state_emits_no_runtime_warning():
         eq = solve(scene)
     assert numpy.min(eq.phi) < 1e-300  # the regime that warned
     assert numpy.all(numpy.isfinite(eq.profile.z)) and numpy.all(numpy.isfinite(eq.phi))
+
+
+def test_values_between_interior_nodes_are_scipys_pchip():
+    """The cubic in powers of t (Horner form) against scipy's PCHIP on the
+    intervals whose two slopes scipy and the field share (not those at the
+    ends), at random points and on the nodes; constant beyond the table."""
+    rng = numpy.random.default_rng(4)
+    x = numpy.cumsum(rng.uniform(0.1, 2.0, 30))
+    for y in (numpy.cumsum(rng.uniform(0.0, 1.0, 30)), rng.normal(size=30), numpy.exp(-x)):
+        field, theirs = MaterialField(x, y), PchipInterpolator(x, y)
+        a = numpy.concatenate([rng.uniform(x[1], x[-2], 200), x[1:-1]])
+        assert numpy.allclose(field.at(a), theirs(a), rtol=1e-13, atol=1e-14 * numpy.max(numpy.abs(y)))
+        below, above = field.at(numpy.array([x[0] - 5.0, x[-1] + 5.0]))
+        assert below == y[0] and above == y[-1]

@@ -369,3 +369,71 @@ def test_material_field_monotone_and_smooth():
 
 def test_uniform_field():
     np.testing.assert_array_equal(UniformField(0.7).at(np.linspace(0, 1e6, 7)), 0.7)
+
+
+# ------------------------------------------------- the profile's weighted sums
+def frustum_geometry(r, z):
+    """Exact area, volume and half-frustum cell areas of the revolved polyline of
+    nodes (r, z), from the node coordinates alone (plain numpy)."""
+    lengths = np.hypot(np.diff(r), np.diff(z))
+    r_mid = 0.5 * (r[:-1] + r[1:])
+    lo = np.pi * (r[:-1] + r_mid) * 0.5 * lengths  # the half segment after node j
+    hi = np.pi * (r_mid + r[1:]) * 0.5 * lengths  # the half segment before node j + 1
+    cells = np.concatenate([lo, [0.0]]) + np.concatenate([[0.0], hi])
+    volume = -np.sum(np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3.0 * np.diff(z)) + 0.0
+    return np.sum(np.pi * (r[:-1] + r[1:]) * lengths), volume, cells
+
+
+def wavy_angles(n, seed):
+    """Angles of a profile with an overhang (psi beyond -pi/2), r > 0 off the pole."""
+    t = np.linspace(0.0, 1.0, n)
+    rng = np.random.default_rng(seed)
+    return -2.2 * np.sin(np.pi * t) ** 2 * (1.0 - t) + 0.2 * rng.standard_normal() * np.sin(3 * np.pi * t)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_linear_area_weights_give_the_revolved_polylines_area(seed):
+    """profile_for_area's scale from the area linear in cos(psi) (constant
+    weights of dt) against the frustum areas of the nodes it builds, one
+    profile and a batch; the cell areas against the two half frustums."""
+    from energymin.physics.profile import Segments, profile_for_area
+
+    rng = np.random.default_rng(seed)
+    n, area = 60, 4.0e6
+    dt = rng.uniform(0.5, 2.0, n)
+    dt /= dt.sum()
+    batch = np.stack([wavy_angles(n, seed), 0.3 * rng.standard_normal(n), np.zeros(n)])
+    p_batch = profile_for_area(batch, dt, area)
+    for k, psi in enumerate(batch):
+        r_unit = np.concatenate([[0.0], np.cumsum(dt * np.cos(psi))])
+        z_unit = np.concatenate([[0.0], np.cumsum(dt * np.sin(psi))])
+        unit_area, _, _ = frustum_geometry(r_unit, z_unit)
+        assert np.sum(Segments(dt).area * np.cos(psi)) == pytest.approx(unit_area, rel=1e-13)
+        p = profile_for_area(psi, dt, area)
+        r, z = np.asarray(p.r), np.asarray(p.z)
+        assert np.all(r[1:] > 0)
+        exact_area, exact_volume, cells = frustum_geometry(r, z)
+        assert exact_area == pytest.approx(area, rel=1e-13)
+        np.testing.assert_allclose(p.cell_area, cells, rtol=1e-13, atol=1e-13 * area / n)
+        assert float(p.volume) == pytest.approx(exact_volume, rel=1e-12, abs=1e-13 * area ** 1.5)
+        np.testing.assert_allclose(np.diff(p.cell_bounds), cells, rtol=1e-12, atol=1e-12 * area / n)
+        for name in ("r", "z", "H", "cell_area", "a_node", "cell_bounds", "volume", "excess_area", "pole_height"):
+            np.testing.assert_allclose(getattr(p_batch, name)[k], getattr(p, name), rtol=1e-15, atol=0, err_msg=name)
+
+
+def test_given_node_geometry_gives_the_summed_profiles_quantities():
+    """Profile.scaled with the radii, heights and area coordinate given (the
+    lifted energy's profile) reads them locally, and where they are the sums
+    of the segments every quantity is the summed profile's."""
+    from energymin.physics.profile import Profile, profile_for_area
+
+    rng = np.random.default_rng(11)
+    n = 50
+    dt = rng.uniform(0.5, 2.0, n)
+    dt /= dt.sum()
+    psi = wavy_angles(n, 1)
+    p = profile_for_area(psi, dt, 1.0e6)
+    q = Profile.scaled(psi, dt, p.scale, r=p.r, z=p.z, a_node=p.a_node)
+    for name in ("H", "cell_area", "cell_bounds", "volume", "excess_area", "pole_height", "c1", "c2"):
+        np.testing.assert_allclose(getattr(q, name), getattr(p, name), rtol=1e-12, atol=1e-12 * np.max(
+            np.abs(getattr(p, name))), err_msg=name)

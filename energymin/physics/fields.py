@@ -62,6 +62,15 @@ class CoatStep:
         f2 = f1 + 0.5 * w * self._sigma(a)
         return f1, f2
 
+    def integral(self, bounds, a_node=None):
+        """Integral of C over consecutive intervals of ``a``, (..., m) nm.
+
+        Parameters as :meth:`integrals`: ``bounds`` (..., m+1) nm^2, ``a_node`` unused.
+        """
+        # value * (F1(b) - F1(a)), F1 of _primitives
+        spread = np.logaddexp(0.0, (bounds - self.area) * (-2.0 / self.width))
+        return (-0.5 * self.width * self.value) * np.diff(spread, axis=-1)
+
     def integrals(self, bounds, a_node=None):
         """Integrals of C and C^2 over consecutive intervals of ``a``.
 
@@ -79,8 +88,8 @@ class CoatStep:
         int_c2 : (..., m) float
             Integral of C^2 over each interval, dimensionless.
         """
-        f1, f2 = self._primitives(bounds)
-        return (self.value * (f1[..., 1:] - f1[..., :-1]), self.value**2 * (f2[..., 1:] - f2[..., :-1]))
+        _, f2 = self._primitives(bounds)
+        return self.integral(bounds), self.value**2 * np.diff(f2, axis=-1)
 
 
 class ScaledCoat:
@@ -107,6 +116,10 @@ class ScaledCoat:
         """C at area coordinates ``a`` ((..., m)) -> (..., m) 1/nm."""
         return self.g.at(a) * self.step.at(a) / self.step.value
 
+    def integral(self, bounds, a_node):
+        """Integral of C over the cells (see :meth:`CoatStep.integral`)."""
+        return self.step.integral(bounds) * (self.g.at(a_node) / self.step.value)
+
     def integrals(self, bounds, a_node):
         """Integrals of C and C^2 over the cells (see :meth:`CoatStep.integrals`)."""
         int_s, int_s2 = self.step.integrals(bounds)
@@ -121,8 +134,8 @@ class UniformField:
         self.value = float(value)
 
     def at(self, a):
-        """Value at area coordinates ``a`` ((..., m)) -> (..., m)."""
-        return self.value + 0.0 * a
+        """Value at area coordinates ``a`` ((..., m)) -> (..., m), a constant."""
+        return numpy.full(numpy.shape(a), self.value)
 
 
 class MaterialField:
@@ -150,30 +163,30 @@ class MaterialField:
         if numpy.any(numpy.diff(self.a) <= 0):
             raise ValueError("MaterialField area coordinates must increase")
         self.slopes = _pchip_slopes(self.a, self.values)
+        # The Hermite cubic of each interval in powers of t = (a - a_k) / h_k,
+        # v0 + t (c1 + t (c2 + t c3)), row k + 1 of the tables; rows 0 and m
+        # are the constants below and above the table (a zero 1/h: t = 0).
+        h = numpy.diff(self.a)
+        v0, v1 = self.values[:-1], self.values[1:]
+        m0, m1 = self.slopes[:-1] * h, self.slopes[1:] * h
+        ends = lambda inside, below, above: numpy.concatenate([[below], inside, [above]])
+        self._start = ends(self.a[:-1], self.a[0], self.a[-1])
+        self._inv_h = ends(1.0 / h, 0.0, 0.0)
+        self._coefficients = (ends(v0, self.values[0], self.values[-1]), ends(m0, 0.0, 0.0),
+                              ends(3.0 * (v1 - v0) - 2.0 * m0 - m1, 0.0, 0.0), ends(2.0 * (v0 - v1) + m0 + m1, 0.0, 0.0))
 
     def at(self, a):
         """Values at ``a`` ((..., k) nm^2) -> (..., k), differentiable in ``a``."""
         grid = self.a
-        k = numpy.clip(numpy.searchsorted(grid, getval(a)) - 1, 0, grid.size - 2)
-        a0 = grid[k]
-        h = grid[k + 1] - a0
+        av = getval(a)
         # No clip on t: a node sits exactly on a table point whenever the
         # table was made from the current nodes, and a clipped t there would
         # lose its derivative to rounding.  Beyond the ends: constant.
-        t = (a - a0) / h
-        t2 = t * t
-        t3 = t2 * t
-        v0, v1 = self.values[k], self.values[k + 1]
-        m0, m1 = self.slopes[k] * h, self.slopes[k + 1] * h
-        inside = (
-            (2 * t3 - 3 * t2 + 1) * v0
-            + (t3 - 2 * t2 + t) * m0
-            + (-2 * t3 + 3 * t2) * v1
-            + (t3 - t2) * m1
-        )
-        below = self.values[0] + 0.0 * a
-        above = self.values[-1] + 0.0 * a
-        return np.where(a < grid[0], below, np.where(a > grid[-1], above, inside))
+        inside = numpy.clip(numpy.searchsorted(grid, av), 1, grid.size - 1)
+        row = numpy.where(av < grid[0], 0, numpy.where(av > grid[-1], grid.size, inside))
+        t = (a - self._start[row]) * self._inv_h[row]
+        c0, c1, c2, c3 = (c[row] for c in self._coefficients)
+        return c0 + t * (c1 + t * (c2 + t * c3))
 
 
 def _pchip_slopes(x, y):

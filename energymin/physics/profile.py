@@ -39,7 +39,7 @@ of shape ``(...,)`` (sums run over the last axis, pads are
 (the finite-difference Hessian, :mod:`energymin.solvers.hessian`).
 """
 
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import autograd.numpy as np
 import numpy  # plain numpy for what is not differentiated (masks, inputs)
@@ -47,6 +47,8 @@ from scipy.spatial import cKDTree
 
 __all__ = [
     "Profile",
+    "Segments",
+    "segments_of",
     "build_profile",
     "profile_for_area",
     "lengths_for_area",
@@ -83,9 +85,83 @@ def zero_column(x):
     return numpy.zeros(numpy.shape(x)[:-1] + (1,))
 
 
+def _weighted_sum(x, w):
+    """sum(x * w) over the last axis, (..., n) -> (...,).
+
+    Not ``np.dot``: BLAS adds the rows of a batch in another order than a
+    single row, and a batch must give each profile's value to the last bit
+    (:mod:`energymin.solvers.hessian` differences gradients across batches).
+    """
+    return np.sum(x * w, axis=-1)
+
+
 def _cumsum0(x):
     """Cumulative sum along the last axis with a leading zero: (..., n) -> (..., n+1)."""
     return np.concatenate([zero_column(x), np.cumsum(x, axis=-1)], axis=-1)
+
+
+class Segments:
+    """Constants of the segment lengths at unit scale, formed once per node distribution.
+
+    Every sum the profile forms over its segments or nodes is a sum of the
+    unknowns (cos psi, sin psi, the radii) against weights that depend on
+    the segment lengths ``d`` alone.  A profile of lengths ``L d`` (a node
+    distribution ``dt`` and the length scale L) reads them here instead of
+    tracing them under autograd at every evaluation.  ``d`` may also be an
+    autograd value (lengths that are differentiated): the weights are then
+    traced like any other quantity.
+
+    Parameters
+    ----------
+    d : (..., n) float
+        Segment lengths at unit scale.
+
+    Attributes
+    ----------
+    d : (..., n) the lengths
+    h : (..., n+1) dual-cell lengths (d_{i-1} + d_i) / 2, half cells at the ends
+    inv_h : (..., n+1) 1 / h
+    node_angle : (n+1,) weights w of the node angles psibar = psi_ext[1:] - w dpsi:
+        1 at the pole (psibar = 0), 1/2 inside (the mean of the two segments),
+        0 at the last node (psibar = psi_end)
+    ring : (..., n+1) 2 pi h: a cell's area per unit radius of its node (0 at the
+        pole, whose radius is 0)
+    cap : (..., n) pi d^2 / 4: the cells' end corrections per unit cos(psi)
+    area : (..., n) pi d_k (d_k + 2 sum_{j>k} d_j): the area of the revolved
+        polyline at unit scale is linear in cos(psi), ``sum(area * cos(psi))``
+    pi_d, two_pi_d, minus_d, minus_third_pi_d : (..., n) pi d, 2 pi d, -d, -pi d / 3
+    """
+
+    def __init__(self, d):
+        self.d = d
+        zero = zero_column(d)
+        self.h = 0.5 * (np.concatenate([zero, d], axis=-1) + np.concatenate([d, zero], axis=-1))
+        self.inv_h = 1.0 / self.h
+        n = numpy.shape(d)[-1]
+        self.node_angle = numpy.concatenate([[1.0], numpy.full(n - 1, 0.5), [0.0]])
+        self.ring = 2.0 * np.pi * self.h * numpy.concatenate([[0.0], numpy.ones(n)])
+        self.cap = 0.25 * np.pi * d**2
+        # sum_{j>k} d_j: the running sum from the edge, less the segment itself
+        outside = np.cumsum(d[..., ::-1], axis=-1)[..., ::-1] - d
+        self.area = np.pi * d * (d + 2.0 * outside)
+        self.pi_d = np.pi * d
+        self.two_pi_d = 2.0 * np.pi * d
+        self.minus_d = -d
+        self.minus_third_pi_d = -np.pi / 3.0 * d
+
+
+@lru_cache(maxsize=32)
+def _segments_of_bytes(key):
+    return Segments(numpy.frombuffer(key, dtype=float).copy())
+
+
+def segments_of(d):
+    """The :class:`Segments` of the unit-scale lengths ``d``: kept (a small
+    cache keyed on the values) for a plain (n,) float array, formed afresh
+    (traced) otherwise."""
+    if type(d) is numpy.ndarray and d.ndim == 1 and d.dtype == numpy.float64:
+        return _segments_of_bytes(d.tobytes())
+    return Segments(d)
 
 
 class Profile:
@@ -95,7 +171,14 @@ class Profile:
     energy that needs only some of them (a tether has no volume, a scene
     without linkers no heights but the pole's) traces only those: under
     autograd every operation not done is one not differentiated.  Build one
-    with :func:`build_profile` or :func:`profile_for_area`.
+    with :func:`build_profile`, :func:`profile_for_area` or :meth:`scaled`.
+
+    The geometry is formed at unit length scale (segment lengths ``d``) and
+    scaled by the profile's length scale L (lengths ``L d``; L = 1 when the
+    lengths are given directly): radii and heights go as L, curvatures as
+    1/L, areas as L^2, the volume as L^3.  The weights of the sums over
+    segments are constants of ``d`` (:class:`Segments`), and each scaled
+    quantity costs one traced product more than its unit-scale form.
 
     Attributes (n segments, n + 1 nodes, pole first; a batch of profiles
     carries the same leading axes ``...`` on every one)
@@ -106,12 +189,14 @@ class Profile:
     s : (..., n+1) arclength from the pole at the nodes, nm
     psi : (..., n) segment tangent angles, rad
     lengths : (..., n) segment lengths, nm
+    scale : (..., 1) or None, the length scale L (None: 1, the lengths as given)
     psi_node : (..., n+1) tangent angle at the nodes, rad
     cell_length : (..., n+1) dual-cell arclength h_i, nm
     c1 : (..., n+1) meridional curvature d psi / ds, 1/nm
     c2 : (..., n+1) parallel curvature sin(psi) / r, 1/nm (c1 at a pole)
     H : (..., n+1) mean curvature, 1/nm, positive for a cap toward +z
     cell_area : (..., n+1) dual-cell areas, nm^2
+    cell_bounds : (..., n+2) area coordinates of the dual-cell boundaries, nm^2
     a_node : (..., n+1) area coordinate (area from the pole) at the nodes, nm^2
     a_mid : (..., n) area coordinate at the segment midpoints, nm^2
     area : (...,), total area, nm^2
@@ -120,46 +205,188 @@ class Profile:
 
     ``r``, ``z`` and ``a_node`` may be given instead (keywords of the same
     names, shapes as above): they are then taken as they are, not summed
-    from the segments, and ``pole_height`` is ``z[..., 0]``.
+    from the segments, and ``pole_height`` is ``z[..., 0]``.  Every quantity
+    then reads them locally (a node's cell reads its own radius, the two
+    segments' angles beside it and L), as the lifted energy of
+    :mod:`energymin.solvers.reduced_hessian` needs; where the given values
+    are the sums of the segments, every quantity is the one of the segments.
     """
 
     def __init__(self, psi, lengths, closed=False, psi_end=0.0, r=None, z=None, a_node=None):
         self.psi = psi
-        self.lengths = lengths
         self.closed = closed
         self.psi_end = psi_end
+        self._scale_rule = None  # None: the lengths as given (L = 1)
+        self._segments_d = lengths
         # Node quantities given instead of summed from the segments (the
         # lifted energy of :mod:`energymin.solvers.reduced_hessian`, where
         # they are unknowns of their own): everything downstream reads them.
         for name, value in (("r", r), ("z", z), ("a_node", a_node)):
             if value is not None:
                 self.__dict__[name] = value
+        self._r_given = r is not None
         self._z_given = z is not None
+        self._a_given = a_node is not None
+
+    @classmethod
+    def scaled(cls, psi, dt, scale, r=None, z=None, a_node=None):
+        """The profile of segment lengths ``scale * dt``.
+
+        Parameters
+        ----------
+        psi : (..., n) float
+            Segment angles, rad.
+        dt : (n,) float
+            Segment lengths at unit scale (a node distribution), not differentiated.
+        scale : (..., 1) float, or callable
+            The length scale L, nm per unit of ``dt``; or a function of the
+            profile's :attr:`unit` view returning it (a scale condition on
+            the unit-scale edge radius or area; not with ``r`` given).
+        r, z, a_node : (..., n+1) float, optional
+            Given node quantities, as in :class:`Profile`.
+        """
+        p = cls(psi, dt, r=r, z=z, a_node=a_node)
+        p._scale_rule = scale if callable(scale) else (lambda unit: scale)
+        return p
 
     @property
     def n(self):
         """Number of segments."""
         return self.psi.shape[-1]
 
+    # ---------------------------------------------------------- scaling
+    @cached_property
+    def scale(self):
+        return None if self._scale_rule is None else self._scale_rule(self.unit)
+
+    @cached_property
+    def _seg(self):
+        return segments_of(self._segments_d)
+
+    def _power(self, k):
+        """L^k, (..., 1): computed once per power."""
+        cache = self.__dict__.setdefault("_powers", {1: self.scale})
+        if k not in cache:
+            cache[k] = 1.0 / self.scale if k == -1 else self._power(k - 1) * self.scale
+        return cache[k]
+
+    def _scaled(self, unit, k):
+        """A quantity of dimension length^k from its unit-scale value."""
+        return unit if self.scale is None else unit * self._power(k)
+
+    # ---------------------------------------------------- unit-scale parts
+    @cached_property
+    def _cos(self):
+        return np.cos(self.psi)
+
+    @cached_property
+    def _sin(self):
+        return np.sin(self.psi)
+
+    @cached_property
+    def _dr_unit(self):
+        return self._seg.d * self._cos
+
+    @cached_property
+    def _r_unit(self):
+        """(..., n+1) radii at unit scale."""
+        if self._r_given:
+            return self._scaled(self.r, -1)
+        return np.concatenate([zero_column(self.psi), self._r_outer], axis=-1)
+
+    @cached_property
+    def _r_outer(self):
+        """(..., n) unit-scale radius of each segment's outer node, r_{j+1}."""
+        if self._r_given:
+            return self._r_unit[..., 1:]
+        return np.cumsum(self._dr_unit, axis=-1)
+
+    @cached_property
+    def _r_pair(self):
+        """(..., n) unit-scale r_j + r_{j+1} of each segment (r_j = r_{j+1} - d_j cos psi_j)."""
+        return 2.0 * self._r_outer - self._dr_unit
+
+    @cached_property
+    def _psi_ext(self):
+        zero = zero_column(self.psi)
+        return np.concatenate([zero, self.psi, zero + self.psi_end], axis=-1)  # pole, segments, edge
+
+    @cached_property
+    def _dpsi(self):
+        return np.diff(self._psi_ext, axis=-1)
+
+    @cached_property
+    def _c1_unit(self):
+        return self._dpsi * self._seg.inv_h
+
+    @cached_property
+    def _on_axis(self):
+        on_axis = numpy.zeros(self.n + 1, dtype=bool)
+        on_axis[0] = True
+        if self.closed:
+            on_axis[-1] = True
+        return on_axis
+
+    @cached_property
+    def _r_divisor(self):
+        """(..., n+1) unit-scale radii with 1 on the axis: the divisor of sin(psi)/r.
+        On an open profile summed from the segments, the pole's 0 is padded as a
+        1 (a pole cell's area gives it no weight, :attr:`Segments.ring`)."""
+        if self._r_given or self.closed:
+            return np.where(self._on_axis, 1.0, self._r_unit)
+        return np.concatenate([numpy.ones(numpy.shape(self.psi)[:-1] + (1,)), self._r_outer], axis=-1)
+
+    @cached_property
+    def _c2_unit(self):
+        # At a pole sin(psi)/r -> d psi/ds: both principal curvatures agree
+        # (safe_divide with the divisor's 1 on the axis).
+        return np.where(self._on_axis, self._c1_unit, np.sin(self.psi_node) / self._r_divisor)
+
+    @cached_property
+    def _cell_area_unit(self):
+        # The two half frustums beside node i, with r_{i+-1} = r_i +- d cos psi:
+        # pi r_i (d_{i-1} + d_i) + pi/4 (d_i^2 cos psi_i - d_{i-1}^2 cos psi_{i-1}).
+        zero = zero_column(self.psi)
+        corner = np.concatenate([zero, self._seg.cap * self._cos, zero], axis=-1)
+        radii = self._r_unit if self.closed else self._r_divisor  # the pole's radius has no weight
+        return self._seg.ring * radii + np.diff(corner, axis=-1)
+
+    @cached_property
+    def _H_unit(self):
+        return -0.5 * (self._c1_unit + self._c2_unit)
+
+    @cached_property
+    def unit(self):
+        """The profile at unit length scale (L = 1, lengths ``dt``), as far as
+        a scale-free integral needs it: ``unit.H`` is L H and ``unit.cell_area``
+        A / L^2, so that a density such as H^2 dA (scale invariant) is summed
+        without the scaling; the profile itself when its lengths are given."""
+        return self if self._scale_rule is None else _UnitScale(self)
+
+    # -------------------------------------------------------- the geometry
+    @cached_property
+    def lengths(self):
+        return self._scaled(self._segments_d, 1)
+
     @cached_property
     def dz(self):
-        """(n,) height change along each segment, nm."""
-        return self.lengths * np.sin(self.psi)
+        """(..., n) height change along each segment, nm."""
+        return self._scaled(self._seg.d * self._sin, 1)
 
     @cached_property
     def r(self):
-        return _cumsum0(self.lengths * np.cos(self.psi))
+        return self._scaled(self._r_unit, 1)
 
     @cached_property
     def z(self):
-        zc = _cumsum0(self.dz)
-        return zc - zc[..., -1:]
+        zc = _cumsum0(self._seg.d * self._sin)
+        return self._scaled(zc - zc[..., -1:], 1)
 
     @cached_property
     def pole_height(self):
         if self._z_given:
             return self.z[..., 0]
-        return -np.sum(self.dz, axis=-1)
+        return _weighted_sum(self._scaled(self._sin, 1), self._seg.minus_d)
 
     @cached_property
     def s(self):
@@ -167,78 +394,95 @@ class Profile:
 
     @cached_property
     def cell_length(self):
-        zero = zero_column(self.lengths)
-        half = np.concatenate([zero, 0.5 * self.lengths, zero], axis=-1)  # (..., n+2)
-        return half[..., :-1] + half[..., 1:]
+        return self._scaled(self._seg.h, 1)
 
     @cached_property
     def c1(self):
-        zero = zero_column(self.psi)
-        psi_ext = np.concatenate([zero, self.psi, zero + self.psi_end], axis=-1)  # pole, segments, edge
-        return (psi_ext[..., 1:] - psi_ext[..., :-1]) / self.cell_length
+        return self._scaled(self._c1_unit, -1)
 
     @cached_property
     def psi_node(self):
-        psi = self.psi
-        zero = zero_column(psi)
-        return np.concatenate([zero, 0.5 * (psi[..., :-1] + psi[..., 1:]), zero + self.psi_end], axis=-1)
+        return self._psi_ext[..., 1:] - self._seg.node_angle * self._dpsi
 
     @cached_property
     def c2(self):
-        on_axis = numpy.zeros(self.n + 1, dtype=bool)
-        on_axis[0] = True
-        if self.closed:
-            on_axis[-1] = True
-        # At a pole sin(psi)/r -> d psi/ds: both principal curvatures agree.
-        return safe_divide(np.sin(self.psi_node), self.r, on_axis, self.c1)
+        return self._scaled(self._c2_unit, -1)
 
     @cached_property
     def H(self):
-        return -0.5 * (self.c1 + self.c2)
-
-    @cached_property
-    def _half_areas(self):
-        # Exact areas of the half frustums on each side of a node.
-        r = self.r
-        r_mid = 0.5 * (r[..., :-1] + r[..., 1:])
-        area_lo = np.pi * (r[..., :-1] + r_mid) * 0.5 * self.lengths  # half segment after node j
-        area_hi = np.pi * (r_mid + r[..., 1:]) * 0.5 * self.lengths  # half segment before node j+1
-        return r_mid, area_lo, area_hi
+        return self._scaled(self._H_unit, -1)
 
     @cached_property
     def cell_area(self):
-        _, lo, hi = self._half_areas
-        zero = zero_column(lo)
-        return np.concatenate([lo, zero], axis=-1) + np.concatenate([zero, hi], axis=-1)
+        return self._scaled(self._cell_area_unit, 2)
 
     @cached_property
     def a_node(self):
-        _, lo, hi = self._half_areas
-        return _cumsum0(lo + hi)
+        return self._scaled(_cumsum0(self._seg.pi_d * self._r_pair), 2)
+
+    @cached_property
+    def cell_bounds(self):
+        if self._a_given:
+            # a_mid_j = a_node_{j+1} less the half frustum inside it, pi d_j (r_j + 3 r_j+1) / 4
+            # = pi d_j r_j+1 - pi d_j^2 cos psi_j / 4: local in the given a_node and r.
+            outer_half = self._scaled(self._seg.pi_d * self._r_outer - self._seg.cap * self._cos, 2)
+            zero = zero_column(outer_half)
+            a = self.a_node
+            return np.concatenate([a, a[..., -1:]], axis=-1) - np.concatenate([zero, outer_half, zero], axis=-1)
+        return _cumsum0(self.cell_area)
 
     @cached_property
     def a_mid(self):
-        return self.a_node[..., :-1] + self._half_areas[1]
+        return self.cell_bounds[..., 1:-1]
 
     @cached_property
     def area(self):
-        return self.a_node[..., -1]
+        if self._a_given:
+            return self.a_node[..., -1]
+        return _weighted_sum(self._scaled(self._cos, 2), self._seg.area)
 
     @cached_property
     def volume(self):
         # Volume between the surface and the plane z = 0, from the edge to
-        # the pole: sum of pi r^2 dz over the frustums (exact for the polyline).
-        r = self.r
-        return -np.sum(np.pi * (r[..., :-1] ** 2 + r[..., :-1] * r[..., 1:] + r[..., 1:] ** 2) / 3.0 * self.dz,
-                       axis=-1)
+        # the pole: sum of pi (r_j^2 + r_j r_j+1 + r_j+1^2) dz_j / 3 over the
+        # frustums (exact for the polyline), r_j^2 + r_j r_j+1 = r_j (r_j + r_j+1).
+        outer = self._r_outer
+        inner = outer - self._dr_unit
+        squares = outer * outer + inner * self._r_pair
+        return _weighted_sum(self._scaled(squares * self._sin, 3), self._seg.minus_third_pi_d)
 
     @cached_property
     def excess_area(self):
         # area - pi r_edge^2 as a sum of non-negative terms: per segment
-        # pi (r_j + r_j+1) (l_j - dr_j) = 2 pi r_mid l_j (1 - cos psi_j).
+        # pi (r_j + r_j+1) (l_j - dr_j) = 2 pi (r_j + r_j+1) l_j sin^2(psi_j / 2).
         # Exact for the polyline and free of the cancellation of the difference.
-        r_mid = self._half_areas[0]
-        return np.sum(4.0 * np.pi * r_mid * self.lengths * np.sin(0.5 * self.psi) ** 2, axis=-1)
+        half = np.sin(0.5 * self.psi)
+        return _weighted_sum(self._scaled(self._r_pair * half * half, 2), self._seg.two_pi_d)
+
+
+class _UnitScale:
+    """:attr:`Profile.unit` of a scaled profile: its unit-scale H and cell areas,
+    and the edge radius and area ((..., 1)) a scale condition reads."""
+
+    def __init__(self, profile):
+        self._profile = profile
+
+    @property
+    def edge_radius(self):
+        return self._profile._r_outer[..., -1:]
+
+    @property
+    def area(self):
+        p = self._profile
+        return np.sum(p._cos * p._seg.area, axis=-1, keepdims=True)
+
+    @property
+    def H(self):
+        return self._profile._H_unit
+
+    @property
+    def cell_area(self):
+        return self._profile._cell_area_unit
 
 
 def build_profile(psi, lengths, closed=False, psi_end=0.0):
@@ -270,8 +514,9 @@ def build_profile(psi, lengths, closed=False, psi_end=0.0):
 def profile_for_area(psi, dt, area):
     """The profile of segment angles ``psi`` on a patch of prescribed area.
 
-    Same as ``build_profile(psi, lengths_for_area(psi, dt, area))``, with
-    the radii of the unit-scale profile reused (fewer traced operations).
+    Same as ``build_profile(psi, lengths_for_area(psi, dt, area))``: the
+    lengths ``L dt`` with ``L = (sum(w cos psi) / area)^(-1/2)``, the area at
+    unit scale linear in cos(psi) (:attr:`Segments.area`).
 
     Parameters
     ----------
@@ -287,16 +532,7 @@ def profile_for_area(psi, dt, area):
     -------
     Profile
     """
-    scale, r_unit = _area_scale(psi, dt, area)
-    return Profile(psi, scale * dt, r=scale * r_unit)
-
-
-def _area_scale(psi, dt, area):
-    """The length scale L of :func:`lengths_for_area` ((..., 1), one per
-    profile of a batch) and the radii at L = 1 ((..., n+1))."""
-    r_unit = _cumsum0(dt * np.cos(psi))
-    g = np.sum(np.pi * (r_unit[..., :-1] + r_unit[..., 1:]) * dt, axis=-1, keepdims=True)
-    return np.sqrt(area / g), r_unit
+    return Profile.scaled(psi, dt, lambda unit: (unit.area * (1.0 / area)) ** -0.5)
 
 
 def lengths_for_area(psi, dt, area):
@@ -321,7 +557,7 @@ def lengths_for_area(psi, dt, area):
     lengths : (n,) float
         Segment lengths, nm.
     """
-    return _area_scale(psi, dt, area)[0] * dt
+    return profile_for_area(psi, dt, area).lengths
 
 
 def angles_from_points(r, z):

@@ -31,7 +31,7 @@ import autograd.numpy as np
 import numpy
 
 from energymin.solvers.problem import Problem, hessian_diagonal_for_lengths
-from energymin.physics.profile import Profile, lengths_for_area, zero_column
+from energymin.physics.profile import Profile, lengths_for_area
 
 __all__ = ["EDGE_CONDITIONS", "EDGE_TOL", "ClampedProblem", "profile_for_radius", "EdgeRadius", "edge_radius_of"]
 
@@ -67,9 +67,7 @@ def profile_for_radius(psi, dt, radius):
     -------
     Profile
     """
-    r_unit = np.concatenate([zero_column(psi), np.cumsum(dt * np.cos(psi), axis=-1)], axis=-1)
-    scale = radius / r_unit[..., -1:]
-    return Profile(psi, scale * dt, r=scale * r_unit)
+    return Profile.scaled(psi, dt, lambda unit: radius / unit.edge_radius)
 
 
 @dataclass(frozen=True)

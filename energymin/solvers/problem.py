@@ -73,9 +73,10 @@ class Problem:
     def energy_of_profile(self, profile):
         """The sum of the terms on a :class:`~energymin.physics.profile.Profile`, pN nm
         (float, or (...,) for a batch; autograd-differentiable)."""
-        total = 0.0
-        for fn in self.terms.values():
-            total = total + fn(profile)
+        parts = [fn(profile) for fn in self.terms.values()]
+        total = parts[0] if parts else 0.0
+        for part in parts[1:]:
+            total = total + part
         return total
 
     @property

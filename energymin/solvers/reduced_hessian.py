@@ -34,11 +34,12 @@ Lag = F + lambda . c,
 
 *The banded W.*  Index each unknown by its node (psi_i and Z_i by i, R_i
 and A_i by i).  The widest stencil is a node's dual cell: its bending
-energy reads psi_{i-1}, psi_i, R_{i-1..i+1} (the cell area), A_{i-1}, A_i
-(the cell's bounds on the area coordinate), the linkers Z_i, A_i and the
-cell area, a region's pressure a segment's two nodes and their
-neighbours' weights; the constraints' second derivatives are psi_i psi_i,
-psi_i L and R_i L only.  So
+energy reads psi_{i-1}, psi_i, R_i (the cell area, its neighbours' radii
+written as R_i -+ L dt cos psi, which the constraints make them), A_i,
+A_{i+1} and R_{i+1} (the cell's bounds on the area coordinate), the linkers
+Z_i, A_i and the cell area, a region's pressure a segment's two nodes and
+their neighbours' weights; the constraints' second derivatives are
+psi_i psi_i, psi_i L and R_i L only.  So
 W[i, j] = 0 for |node_i - node_j| > :data:`BAND` = 2, except in the row and
 column of L, which are dense (tests/test_reduced_hessian.py checks the
 pattern against autograd's exact Hessian of Lag, and that a band of 1 gets
@@ -119,7 +120,7 @@ class LiftedEnergy:
     def energy(self, y):
         """F(psi, u), pN nm: the problem's terms on the profile of the given geometry."""
         psi, r, z, a, scale = self._parts(y)
-        return self.problem.energy_of_profile(Profile(psi, scale * self.dt, r=r, z=z, a_node=a))
+        return self.problem.energy_of_profile(Profile.scaled(psi, self.dt, scale, r=r, z=z, a_node=a))
 
     def constraints(self, y):
         """c(psi, u), (..., 3n+1): the segments' R, Z and A rows, then the scale condition."""

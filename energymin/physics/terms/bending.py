@@ -10,7 +10,7 @@ uniform kbar it is a constant (Gauss-Bonnet).
 H is constant on each node's dual cell.  Where there is a coat, C varies
 inside a cell; it enters through its exact average over the cell's range of
 the area coordinate, Cbar_i = (int_i C da) / A_i
-(:meth:`~energymin.physics.fields.CoatStep.integrals`):
+(:meth:`~energymin.physics.fields.CoatStep.integral`):
 
     E_b = kappa * sum_i A_i (H_i - Cbar_i)^2.
 
@@ -23,15 +23,15 @@ energy error at 800 nodes; docs/discretisation.md, section 4).
 
 import autograd.numpy as np
 
-from energymin.physics.profile import zero_column
 from energymin.physics.terms import Term
 
 __all__ = ["energy", "term", "cell_bounds", "hessian_estimate"]
 
 
 def cell_bounds(profile):
-    """Area coordinates of the dual-cell boundaries, (..., n+2) nm^2."""
-    return np.concatenate([zero_column(profile.a_mid), profile.a_mid, profile.a_node[..., -1:]], axis=-1)
+    """Area coordinates of the dual-cell boundaries, (..., n+2) nm^2 (:attr:`Profile.cell_bounds
+    <energymin.physics.profile.Profile.cell_bounds>`)."""
+    return profile.cell_bounds
 
 
 def energy(profile, kappa, coat=None):
@@ -45,12 +45,11 @@ def energy(profile, kappa, coat=None):
     coat : CoatStep, ScaledCoat or None
         Spontaneous curvature on the material coordinate.
     """
-    H = profile.H
     if coat is None:
-        return kappa * np.sum(H**2 * profile.cell_area, axis=-1)
-    int_c, _ = coat.integrals(cell_bounds(profile), profile.a_node)
-    c_bar = int_c / profile.cell_area
-    return kappa * np.sum((H - c_bar) ** 2 * profile.cell_area, axis=-1)
+        unit = profile.unit  # H^2 dA is scale invariant: summed at unit length scale
+        return kappa * np.sum(unit.H**2 * unit.cell_area, axis=-1)
+    c_bar = coat.integral(profile.cell_bounds, profile.a_node) / profile.cell_area
+    return kappa * np.sum((profile.H - c_bar) ** 2 * profile.cell_area, axis=-1)
 
 
 def hessian_estimate(lin, kappa):

@@ -39,7 +39,7 @@ def pole_constraint(profile, height, multiplier, penalty_weight):
         Weight mu of the quadratic penalty, pN/nm.
     """
     gap = profile.pole_height - height
-    return -multiplier * gap + 0.5 * penalty_weight * gap**2
+    return gap * (0.5 * penalty_weight * gap - multiplier)  # -f gap + mu/2 gap^2
 
 
 def pole_constraint_hessian_estimate(lin, penalty_weight):

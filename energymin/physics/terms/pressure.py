@@ -55,12 +55,16 @@ class WholePatch:
     width = None
 
     def at(self, a):
-        """sigma at area coordinates ``a`` ((..., m)) -> ones (..., m)."""
-        return 1.0 + 0.0 * a
+        """sigma at area coordinates ``a`` ((..., m)) -> ones (..., m), a constant."""
+        return numpy.ones(numpy.shape(a))
+
+    def integral(self, bounds, a_node=None):
+        """Integral of sigma over consecutive intervals of ``bounds`` ((..., m+1)): (..., m)."""
+        return np.diff(bounds, axis=-1)
 
     def integrals(self, bounds, a_node=None):
         """Integrals of sigma and sigma^2 over consecutive intervals of ``bounds`` ((..., m+1)): two (..., m)."""
-        d = bounds[..., 1:] - bounds[..., :-1]
+        d = self.integral(bounds)
         return d, d
 
 
@@ -100,9 +104,7 @@ def _weights(profile, step):
         fraction of the segment's area (the weights of its two end nodes).
     """
     a = profile.a_node
-    h = a[..., 1:] - a[..., :-1]
-    integral, _ = step.integrals(a)
-    mean = integral / h
+    mean = step.integral(a) / np.diff(a, axis=-1)
     sig = step.at(a)
     w1 = sig[..., 1:] - mean
     w0 = mean - sig[..., :-1]
