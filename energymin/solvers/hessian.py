@@ -2,7 +2,7 @@
 
 autograd's exact Hessian (reverse over reverse, :func:`autograd.hessian`)
 runs one backward pass of the gradient per unknown: n traced passes of
-70 to 130 primitives each, each primitive 5 to 15 us of Python whatever
+45 to 80 primitives each, each primitive 5 to 15 us of Python whatever
 the size of its arrays.  The arrays of one profile are tiny (n + 1 numbers),
 so what costs is the number of traced passes, not their width.
 
