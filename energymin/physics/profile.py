@@ -43,6 +43,7 @@ from functools import cached_property, lru_cache
 
 import autograd.numpy as np
 import numpy  # plain numpy for what is not differentiated (masks, inputs)
+from autograd.tracer import Box
 from scipy.spatial import cKDTree
 
 __all__ = [
@@ -157,11 +158,12 @@ def _segments_of_bytes(key):
 
 def segments_of(d):
     """The :class:`Segments` of the unit-scale lengths ``d``: kept (a small
-    cache keyed on the values) for a plain (n,) float array, formed afresh
-    (traced) otherwise."""
-    if type(d) is numpy.ndarray and d.ndim == 1 and d.dtype == numpy.float64:
-        return _segments_of_bytes(d.tobytes())
-    return Segments(d)
+    cache keyed on the values) for plain (n,) values, formed afresh
+    otherwise (traced when ``d`` is an autograd value)."""
+    if isinstance(d, Box):
+        return Segments(d)
+    d = numpy.asarray(d, dtype=float)
+    return _segments_of_bytes(d.tobytes()) if d.ndim == 1 else Segments(d)
 
 
 class Profile:
