@@ -8,6 +8,7 @@ installed one).
 
 * :func:`parse_overrides` - ``--set solver.method=lbfgs`` options as dotted
   scene changes, checked against the scene schema (the message names the key);
+  it lives in :mod:`energymin.verify.overrides`, shared with the extremes suite;
 * :func:`header` - the command, the machine facts, the load and the git
   commit (:func:`energymin.verify.timing.machine_facts`), as markdown;
 * :func:`fit_exponent` - least-squares slope of log y against log x;
@@ -27,7 +28,6 @@ import os
 import shlex
 import statistics
 import sys
-import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,6 +36,7 @@ if str(ROOT) not in sys.path:
 
 import numpy  # noqa: E402
 
+from energymin.verify.overrides import check_overrides, parse_overrides  # noqa: E402,F401 (re-exported)
 from energymin.verify.timing import format_header, machine_facts, time_calls  # noqa: E402
 
 __all__ = [
@@ -52,53 +53,6 @@ __all__ = [
     "fmt",
     "blas_threads",
 ]
-
-
-def _value(text):
-    """A TOML value (``1e-7``, ``true``, ``"x"``) or, failing that, the bare string."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
-def parse_overrides(items):
-    """``["solver.gtol=1e-7", "solver.method=lbfgs"]`` -> ``{"solver.gtol": 1e-7, ...}``.
-
-    Parameters
-    ----------
-    items : sequence of str
-        ``KEY=VALUE`` with a dotted scene key (docs/scenes.md); the value
-        is read as TOML (numbers, booleans, quoted strings) or else as a
-        bare string.
-
-    Raises
-    ------
-    ValueError
-        An item without ``=``, or a key or value the scene schema refuses
-        (the message names the option and the key).
-    """
-    out = {}
-    for item in items or ():
-        key, sep, raw = item.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"--set: KEY=VALUE with a dotted scene key, e.g. solver.gtol=1e-7 (got {item!r})")
-        out[key.strip()] = _value(raw.strip())
-    check_overrides(out)
-    return out
-
-
-def check_overrides(changes):
-    """Raise ValueError if the dotted ``changes`` do not apply to a scene (checked on the tether)."""
-    if not changes:
-        return
-    from energymin.scene import SceneError, with_changes
-    from energymin.verify.reference_problems import tether
-
-    try:
-        with_changes(tether(50), dict(changes))
-    except SceneError as exc:
-        raise ValueError(f"--set: {exc}") from None
 
 
 def add_common_options(ap, what="every solve"):

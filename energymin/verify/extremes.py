@@ -23,12 +23,18 @@ beyond the seed's ranges: kappa 10-150 kBT, lambda0 1e-4 to 0.1 pN/nm,
 k_lin 0.01-0.5 pN/nm, zeta 1e-3 to 1, force 0.01-30 pN, pressure 1e-6 to
 1e-3 pN/nm^2, C up to 0.05 1/nm, 20 to 2000 nodes. :data:`FAST` is the
 subset the test suite runs. ``python -m energymin.verify.extremes [--fast]
-[--markdown FILE]`` runs them and prints the table of docs/accuracy.md.
+[--set KEY=VALUE ...] [--markdown FILE]`` runs them and prints the table of
+docs/accuracy.md under a header (the command, the machine, the load, the git
+commit, the settings). ``--set solver.method=newton`` (repeatable; the parser
+of :mod:`energymin.verify.overrides`, as the benchmarks' ``--set``) applies a
+setting to every scene of the grid.
 """
 
 import argparse
 import itertools
 import math
+import os
+import shlex
 import sys
 import time
 from dataclasses import dataclass, field
@@ -36,8 +42,11 @@ from dataclasses import dataclass, field
 import numpy
 
 from energymin.scene import SceneError, scene_from_dict
+from energymin.scene import with_changes
 from energymin.solvers.equilibrium import solve
+from energymin.verify.overrides import parse_overrides
 from energymin.verify.profile_energy import discrete_energy
+from energymin.verify.timing import format_header, machine_facts
 
 __all__ = ["Case", "cases", "GRID", "FAST", "classify", "run_case", "run_grid", "format_table"]
 
@@ -83,8 +92,10 @@ class Case:
         d.update(tables)
         return d
 
-    def scene(self):
-        return scene_from_dict(self.scene_dict(), source=f"energymin.verify.extremes: {self.name}")
+    def scene(self, overrides=None):
+        """The validated scene, with the dotted ``overrides`` (``{"solver.method": "newton"}``) applied."""
+        scene = scene_from_dict(self.scene_dict(), source=f"energymin.verify.extremes: {self.name}")
+        return with_changes(scene, dict(overrides)) if overrides else scene
 
 
 def _fmt(v):
@@ -202,12 +213,12 @@ def _short_reason(eq):
     return "; ".join(keep)
 
 
-def run_case(case):
-    """Solve one case and classify it: a dict row of the table."""
+def run_case(case, overrides=None):
+    """Solve one case (with the dotted solver ``overrides``, if any) and classify it: a dict row of the table."""
 
     row = {"name": case.name, "family": case.family, "nodes": case.nodes}
     try:
-        scene = case.scene()
+        scene = case.scene(overrides)
     except SceneError as exc:
         row.update(status="rejected", reason=str(exc), wall_time_s=0.0, iterations=0)
         return row
@@ -235,11 +246,11 @@ def run_case(case):
     return row
 
 
-def run_grid(case_list=None, progress=None):
-    """Run cases (default: the whole grid) one after another; list of rows."""
+def run_grid(case_list=None, progress=None, overrides=None):
+    """Run cases (default: the whole grid) one after another, each with ``overrides``; list of rows."""
     rows = []
     for case in (GRID if case_list is None else case_list):
-        row = run_case(case)
+        row = run_case(case, overrides)
         rows.append(row)
         if progress is not None:
             progress(f"{row['status']:9s} {row['wall_time_s']:6.1f} s  {case.name}  {row['reason'][:120]}")
@@ -272,10 +283,24 @@ def format_table(rows):
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m energymin.verify.extremes", description=__doc__.split("\n\n")[0])
     ap.add_argument("--fast", action="store_true", help="only the fast subset")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a solver setting for every scene of the grid, e.g. solver.method=newton (repeatable)")
     ap.add_argument("--markdown", help="also write the table here")
     args = ap.parse_args(argv)
-    rows = run_grid(cases(full=not args.fast), progress=lambda m: print(m, file=sys.stderr, flush=True))
-    text = format_table(rows)
+    try:
+        overrides = parse_overrides(args.set)
+    except ValueError as exc:
+        ap.error(str(exc))
+    facts = machine_facts()
+    facts["solver overrides (--set)"] = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "none"
+    given = sys.argv[1:] if argv is None else argv
+    command = " ".join(["python -m energymin.verify.extremes"] + [shlex.quote(a) for a in given])
+    t0 = time.perf_counter()
+    rows = run_grid(cases(full=not args.fast), progress=lambda m: print(m, file=sys.stderr, flush=True),
+                    overrides=overrides)
+    facts["whole run (s)"] = f"{time.perf_counter() - t0:.0f}"
+    facts["load average (1, 5, 15 min) at end"] = "%.2f, %.2f, %.2f" % os.getloadavg()
+    text = format_header(facts, command) + "\n" + format_table(rows)
     print(text)
     if args.markdown:
         with open(args.markdown, "w") as fh:
