@@ -146,3 +146,25 @@ def test_whole_grid(tmp_path):
     (tmp_path / "extremes.md").write_text(extremes.format_table(rows))
     bad = {r["name"]: r["reason"] for r in rows if r["status"] == "FAIL"}
     assert not bad, bad
+
+
+def test_a_set_option_reaches_the_solver():
+    """``--set solver.method=newton`` changes the minimiser of every case: the
+    20-node tether takes Hessians under Newton and none under L-BFGS, and both
+    reach the same energy (within gtol's promise) with the pole held at 3000 nm."""
+    case = next(c for c in extremes.FAST if c.name == "tether nodes=20")
+    overrides = extremes.parse_overrides(["solver.method=newton"])
+    assert case.scene(overrides).solver.method == "newton"
+    lbfgs, newton = extremes.run_case(case), extremes.run_case(case, overrides)
+    assert lbfgs["status"] == newton["status"] == "converged"
+    assert lbfgs["hessians"] == 0 < newton["hessians"]
+    assert newton["pole_height"] == pytest.approx(3000.0, rel=1e-6)
+    assert newton["energy"] == pytest.approx(lbfgs["energy"], rel=1e-6)
+
+
+def test_a_set_option_the_schema_refuses_names_the_key(capsys):
+    with pytest.raises(SystemExit) as exc:
+        extremes.main(["--fast", "--set", "solver.method=newton-raphson"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--set" in err and "solver.method" in err and "lbfgs" in err
