@@ -117,3 +117,25 @@ def test_kkt_factor_keeps_the_band(capsys):
     lu = [int(r[4]) for r in rows]
     kkt_entries = [int(r[3]) for r in rows]
     assert lu[1] / lu[0] < 2.2 and all(f < 4 * k for f, k in zip(lu, kkt_entries))
+
+
+def test_extremes_settings_reads_the_extremes_reports(tmp_path, capsys):
+    """benchmarks/extremes_settings.py reads the tables the extremes tool writes:
+    the small force on a tense membrane converges to the same pole height
+    (the clamped disc's linear response) under L-BFGS and Newton."""
+    from energymin.verify import extremes
+
+    script = load_script(BENCHMARKS / "extremes_settings.py", "extremes_settings")
+    case = next(c for c in extremes.FAST if c.name == "force F=0.01 lambda=0.1")
+    files = []
+    for label, overrides in (("default", None), ("newton", {"solver.method": "newton"})):
+        path = tmp_path / f"{label}.md"
+        path.write_text("- a header line\n\n" + extremes.format_table(extremes.run_grid([case], overrides=overrides)))
+        files.append(f"{label}={path}")
+    assert script.main(files) == 0
+    out = capsys.readouterr().out
+    summary = {r[0]: r for r in _table(out, "setting")}
+    assert summary["default"][1] == summary["newton"][1] == "1"
+    assert "Rows whose status differs (0" in out and "pole heights more than 0.0001 apart (0)" in out
+    (grid,) = _table(out, "case")[-1:]
+    assert grid[0] == case.name and grid[2].startswith("converged") and grid[3].startswith("converged")
