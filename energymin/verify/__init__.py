@@ -13,4 +13,5 @@ One idea per module:
 - ``conventions``: sign and unit warnings from a profile's own data
 - ``compare``: ``energymin compare``: compare_runs, the table, the plot
 - ``extremes``: the extremes suite (converge or say why)
+- ``overrides``: ``--set KEY=VALUE`` solver settings for every scene a tool runs
 """
