@@ -168,3 +168,32 @@ def test_a_set_option_the_schema_refuses_names_the_key(capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "--set" in err and "solver.method" in err and "lbfgs" in err
+
+
+def test_the_coat_second_order_settings_stop_on_has_several_minima():
+    """``coat C=0.03 kappa=150kBT lambda=0.1`` converges by default and stops
+    under ``solver.method = "newton"`` (docs/accuracy.md, "Under solver
+    settings"): not a convergence failure, its 41-node first stage has more
+    than one local minimum.  On that problem, from the same start, Newton
+    reaches the solve's own stage result (8288 pN nm, a 2.25 nm neck that the
+    50-node stage cannot resample), L-BFGS a minimum 3140 pN nm lower (5147
+    pN nm, a 4.8 nm neck); both Hessians are positive definite."""
+    from energymin.solvers.guess import initial_guess
+    from energymin.solvers.hessian import hessian
+    from energymin.solvers.minimizer import minimize
+
+    case = next(c for c in extremes.GRID if c.name == "coat C=0.03 kappa=150kBT lambda=0.1")
+    scene = case.scene({"solver.method": "newton"})
+    eq = solve(scene)
+    status, reason, _ = extremes.classify(eq)
+    assert status == "stopped" and "crosses the axis" in reason and "at 41 nodes" in reason
+    dt, x0 = initial_guess(scene, eq.problem.n)
+    assert np.allclose(dt, eq.problem.dt)
+    s = scene.solver
+    nt = minimize(eq.problem, x0, s.gtol, s.maxiter, s.history, method="newton")
+    lb = minimize(eq.problem, x0, s.gtol, s.maxiter, s.history, method="lbfgs")
+    assert nt.converged and lb.converged and nt.energy == pytest.approx(eq.energy["total"], rel=1e-9)
+    assert lb.energy < nt.energy - 3000.0
+    assert min(eq.problem.profile(lb.x).r[1:]) > 2 * min(eq.problem.profile(nt.x).r[1:])
+    for m in (lb, nt):
+        assert np.linalg.eigvalsh(hessian(eq.problem, m.x, scheme="central"))[0] > 0.0
