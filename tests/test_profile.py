@@ -437,3 +437,40 @@ def test_given_node_geometry_gives_the_summed_profiles_quantities():
     for name in ("H", "cell_area", "cell_bounds", "volume", "excess_area", "pole_height", "c1", "c2"):
         np.testing.assert_allclose(getattr(q, name), getattr(p, name), rtol=1e-12, atol=1e-12 * np.max(
             np.abs(getattr(p, name))), err_msg=name)
+
+
+def test_an_evaluation_leaves_no_reference_cycle():
+    """The energy's profile, its boxes and its autograd graph are freed when an
+    evaluation returns, not left to the cyclic garbage collector (a cached
+    ``Profile.unit`` that referred back to its profile did that: 586 cyclic
+    objects per value_and_grad of the tether, and the full collections that
+    come with them).  The one cycle allowed is autograd's own VJP of
+    ``np.diff`` (a recursive closure)."""
+    import gc
+
+    from autograd import value_and_grad
+
+    from energymin.solvers.equilibrium import solve
+    from energymin.verify.reference_problems import bleb, bud, tether
+
+    for scene in (tether(40), bleb(40), bud(40)):
+        eq = solve(scene)  # its problem holds every term the scene asks for
+        prob, x = eq.problem, eq.x
+        value_and_grad(prob.energy)(x)
+        gc.collect()
+        was = gc.isenabled()
+        gc.disable()
+        gc.set_debug(gc.DEBUG_SAVEALL)
+        try:
+            prob.energy(x)
+            value_and_grad(prob.energy)(x)
+            gc.collect()
+            kinds = {type(o).__name__ for o in gc.garbage}
+            names = {o.__qualname__ for o in gc.garbage if callable(o) and hasattr(o, "__qualname__")}
+        finally:
+            gc.set_debug(0)
+            gc.garbage.clear()
+            if was:
+                gc.enable()
+        assert not kinds & {"Profile", "VJPNode", "ArrayBox", "_UnitScale"}, (scene.name, kinds)
+        assert names <= {"grad_diff.<locals>.undiff", "grad_diff.<locals>.helper"}, (scene.name, names)

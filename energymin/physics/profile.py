@@ -357,12 +357,18 @@ class Profile:
     def _H_unit(self):
         return -0.5 * (self._c1_unit + self._c2_unit)
 
-    @cached_property
+    @property
     def unit(self):
         """The profile at unit length scale (L = 1, lengths ``dt``), as far as
         a scale-free integral needs it: ``unit.H`` is L H and ``unit.cell_area``
         A / L^2, so that a density such as H^2 dA (scale invariant) is summed
-        without the scaling; the profile itself when its lengths are given."""
+        without the scaling; the profile itself when its lengths are given.
+
+        Not cached: a view kept in the profile would refer back to it, and
+        that reference cycle would leave each evaluation's autograd graph to
+        the cyclic garbage collector (586 objects per value_and_grad of the
+        tether, and full collections over every live object of the process)
+        instead of freeing it when the evaluation returns."""
         return self if self._scale_rule is None else _UnitScale(self)
 
     # -------------------------------------------------------- the geometry
