@@ -153,7 +153,11 @@ class Segments:
 
 @lru_cache(maxsize=32)
 def _segments_of_bytes(key):
-    return Segments(numpy.frombuffer(key, dtype=float).copy())
+    seg = Segments(numpy.frombuffer(key, dtype=float).copy())
+    for value in vars(seg).values():
+        if isinstance(value, numpy.ndarray):
+            value.setflags(write=False)  # shared by every profile of this distribution
+    return seg
 
 
 def segments_of(d):
@@ -247,6 +251,8 @@ class Profile:
         r, z, a_node : (..., n+1) float, optional
             Given node quantities, as in :class:`Profile`.
         """
+        if callable(scale) and r is not None:
+            raise ValueError("Profile.scaled: a scale condition (callable scale) reads the radii it would be given")
         p = cls(psi, dt, r=r, z=z, a_node=a_node)
         p._scale_rule = scale if callable(scale) else (lambda unit: scale)
         return p
@@ -267,9 +273,9 @@ class Profile:
 
     def _power(self, k):
         """L^k, (..., 1): computed once per power."""
-        cache = self.__dict__.setdefault("_powers", {1: self.scale})
+        cache = self.__dict__.setdefault("_powers", {0: 1.0, 1: self.scale})
         if k not in cache:
-            cache[k] = 1.0 / self.scale if k == -1 else self._power(k - 1) * self.scale
+            cache[k] = 1.0 / self._power(-k) if k < 0 else self._power(k - 1) * self.scale
         return cache[k]
 
     def _scaled(self, unit, k):

@@ -337,23 +337,28 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
     stop = None  # why the stages ended before the last one: a _Stop
     sol = None  # the last stage's GridSolution
     loose = False  # whether the last stage was solved to a looser stage_gtol
-    tightened = False  # a loose stage could not start the next: the rest are solved to gtol
+    tightened = False  # a loose stage was solved again to gtol: so are the rest
+
+    def tighten():
+        # Solve the last, loosely solved stage to solver.gtol on its own nodes
+        # (before it places the next stage's nodes or ends the solve).
+        nonlocal sol, x, multiplier, loose, tightened
+        before = tally.iterations
+        sol = solve_on_grid(scene, dt, x, tally=tally, phi=phi, phi_start=sol.phi, coat=coat,
+                            multiplier=multiplier, phi_tol=COARSE_PHI_TOL)
+        x, multiplier = sol.minimum.x, sol.multiplier
+        stages[-1] = {**_stage_record(stages[-1]["nodes"], stages[-1]["iterations"] + tally.iterations - before,
+                                      sol), "tightened": True}
+        loose, tightened = False, True
+
     for i, count in enumerate(counts):
         if sol is not None or dt.size != count:
             dt_new, x_new = _next_nodes(scene, sol, dt, x, count, adaptive)
             fits = sol is None or Problem(dt_new, scene.membrane.area).admissible(x_new)
-            if not fits and loose:
+            if not fits and loose and not tally.spent(scene.solver.maxiter):
                 # The loosely solved stage cannot start the next one (its
-                # resampled profile crosses the axis): solve it to
-                # solver.gtol on its own nodes, place the next from that, and
-                # solve the stages left to gtol as well.
-                tightened = True
-                before = tally.iterations
-                sol = solve_on_grid(scene, dt, x, tally=tally, phi=phi, phi_start=sol.phi, coat=coat,
-                                    multiplier=multiplier, phi_tol=COARSE_PHI_TOL)
-                x, multiplier = sol.minimum.x, sol.multiplier
-                stages[-1] = {**_stage_record(stages[-1]["nodes"], stages[-1]["iterations"] + tally.iterations - before,
-                                              sol), "tightened": True}
+                # resampled profile crosses the axis).
+                tighten()
                 dt_new, x_new = _next_nodes(scene, sol, dt, x, count, adaptive)
                 fits = Problem(dt_new, scene.membrane.area).admissible(x_new)
             if not fits:
@@ -381,8 +386,9 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         if tally.spent(scene.solver.maxiter):
             stop = _Stop("budget")
             break
-        if (_edge_fraction(scene, sol.problem.profile(x)) < EXHAUSTED_EDGE
-                or (tally.edge is not None and tally.edge.exhausted)):
+        if _exhausted(scene, sol, x, tally) and loose:
+            tighten()  # judged on the shape solved to gtol, not on the loose one
+        if _exhausted(scene, sol, x, tally):
             # The patch has lent most of its area: refining will not make a
             # reservoir of it (a force past the tether barrier would pull
             # iterations until maxiter in every stage).  A coarse stage that
@@ -390,7 +396,8 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
             # at 50 nodes and open at 200 (the C = 0.016 bud).
             stop = _Stop("exhausted")
             break
-    return _equilibrium(scene, sol, tally, stages, len(counts), stop, t_start, coat)
+    return _equilibrium(scene, sol, tally, stages, len(counts), stop, t_start, coat,
+                        loose=stage_gtol(scene.solver) if loose and stop is not None else None)
 
 
 @dataclass(frozen=True)
@@ -417,6 +424,12 @@ def _next_nodes(scene, sol, dt, x, count, adaptive):
     else:
         dt_new = grid.uniform(count)
     return dt_new, grid.resample_angles(dt, x, dt_new)
+
+
+def _exhausted(scene, sol, x, tally):
+    """Whether the patch has lent most of its area (edge drawn in, or the edge root find at its floor)."""
+    return bool(_edge_fraction(scene, sol.problem.profile(x)) < EXHAUSTED_EDGE
+                or (tally.edge is not None and tally.edge.exhausted))
 
 
 def _stage_record(nodes, iterations, sol):
@@ -448,7 +461,7 @@ def _edge_fraction(scene, profile):
     return float(profile.r[-1] / numpy.sqrt(scene.membrane.area / numpy.pi))
 
 
-def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=None):
+def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=None, loose=None):
     """The :class:`Equilibrium` of the last stage solved: the one place that
     decides whether the solve converged, and says why not.
 
@@ -467,6 +480,10 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     t_start : float
         ``time.perf_counter()`` at the start of the solve, s.
     coat : field or None
+    loose : float or None
+        The ``solver.stage_gtol`` the last stage was solved to, when the
+        solve stopped after a loosely solved stage (its minimiser's verdict
+        is then against that tolerance, not ``solver.gtol``).
     """
     prob, m, multiplier = sol.problem, sol.minimum, sol.multiplier
     x = m.x
@@ -480,6 +497,14 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     parts["total"] = float(sum(parts.values()))
     converged = bool(m.converged and sol.loops_met and stop is None)
     notes = [m.message]
+    if loose is not None:
+        notes = [f"not converged (scaled gradient {m.scaled_gradient:.3g} > {scene.solver.gtol:g}: the solve"
+                 f" stopped after a stage solved to solver.stage_gtol = {loose:g})"]
+        if tally.edge is not None and tally.edge_failed is None:
+            # the stage placed its edge to the loose tolerance: judge it against gtol's
+            gap, tol = tally.edge.gap(p.area), tally.edge.tolerance(p.excess_area, scene.solver.gtol)
+            if abs(gap) > tol:
+                tally.edge_failed = (prob.edge_radius, gap, tol)
     crosses = bool(len(self_intersections(p.r, p.z)))
     if crosses:
         notes.append("the profile crosses itself (the membrane overlaps; the model has no steric repulsion)")
