@@ -23,12 +23,14 @@ command that made them and the times):
   pinch-off: the coat bud at C = 0.016 1/nm (neck 1.4 nm) of
   docs/cross-validation.md is 1.3e-4 from its solve_bvp reference.
 
-The 1% and 0.1% presets solve the coarse-to-fine stages before the last
-to ``solver.stage_gtol`` 1e-2 and 1e-3 (measured: half the iterations on
-the bud and the bleb, a third fewer on the tether, the worst errors
--0.414% and -0.028%); the 0.01% preset solves every stage to its gtol, as
-a loose stage left the bleb at 1200 nodes +0.042% from its reference
-(docs/accuracy.md, "Coarse stages").
+The 1% preset solves the coarse-to-fine stages before the last to
+``solver.stage_gtol`` 1e-2 (measured: half the iterations on the bud and
+the bleb, a third fewer on the tether, the worst error -0.414%).  The
+finer presets solve every stage to their gtol: at 0.1% the bleb's linker
+fixed point took 15 iterations instead of 2 after loose stages and the
+solve was slower (0.468 s against 0.326 s), and at 0.01% a loose stage left
+the bleb at 1200 nodes +0.042% from its reference (docs/accuracy.md,
+"Coarse stages").
 
 A target between two presets gets the finer one. Finer than 0.01% is not
 offered; set ``mesh.nodes`` and ``solver.gtol`` yourself (the bench tables
@@ -42,7 +44,7 @@ __all__ = ["PRESETS", "settings_for", "apply"]
 #: Relative error -> dotted scene changes, measured (docs/accuracy.md).
 PRESETS = {
     0.01: {"mesh.nodes": 100, "solver.gtol": 1e-4, "solver.stage_gtol": 1e-2},
-    0.001: {"mesh.nodes": 400, "solver.gtol": 1e-6, "solver.stage_gtol": 1e-3},
+    0.001: {"mesh.nodes": 400, "solver.gtol": 1e-6},
     0.0001: {"mesh.nodes": 1200, "solver.gtol": 1e-7},
 }
 
