@@ -28,7 +28,7 @@ The 1% preset solves the coarse-to-fine stages before the last to
 the bleb, a third fewer on the tether, the worst error -0.414%).  The
 finer presets solve every stage to their gtol: at 0.1% the bleb's linker
 fixed point took 15 iterations instead of 2 after loose stages and the
-solve was slower (0.468 s against 0.326 s), and at 0.01% a loose stage left
+solve was slower (0.468 s against 0.267 s), and at 0.01% a loose stage left
 the bleb at 1200 nodes +0.042% from its reference (docs/accuracy.md,
 "Coarse stages").
 
