@@ -474,3 +474,19 @@ def test_an_evaluation_leaves_no_reference_cycle():
                 gc.enable()
         assert not kinds & {"Profile", "VJPNode", "ArrayBox", "_UnitScale"}, (scene.name, kinds)
         assert names <= {"grad_diff.<locals>.undiff", "grad_diff.<locals>.helper"}, (scene.name, names)
+
+
+def test_the_shared_constants_of_a_node_distribution_are_read_only():
+    """Profiles of the same lengths share their unit-scale constants: an
+    in-place edit of one profile's cell lengths must not reach another's."""
+    from energymin.physics.profile import Profile
+
+    lengths = [1.0, 2.0, 2.0, 1.0]
+    a = build_profile(np.zeros(4), lengths)
+    with pytest.raises(ValueError, match="read-only"):
+        a.cell_length[0] = 3.0
+    assert np.allclose(build_profile(np.zeros(4), lengths).cell_length, [0.5, 1.5, 2.0, 1.5, 0.5])
+    p = Profile.scaled(np.full(4, -0.1), np.full(4, 0.25), np.array([2.0]))
+    assert p._power(-3)[0] == pytest.approx(2.0**-3) and p._power(4)[0] == pytest.approx(16.0)
+    with pytest.raises(ValueError, match="scale condition"):
+        Profile.scaled(np.zeros(4), np.full(4, 0.25), lambda unit: 1.0, r=np.zeros(5))

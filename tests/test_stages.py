@@ -79,9 +79,21 @@ def test_a_solve_stopped_after_a_loose_stage_is_judged_against_gtol():
     own tolerance, the solve did not meet gtol, and the message says so (the
     scaled gradient against 1e-4, the stage tolerance, the edge condition
     judged against gtol's tolerance)."""
-    eq = solve(with_changes(tether(100), {"solver.gtol": 1e-4, "solver.stage_gtol": 1e-2, "solver.maxiter": 65}))
+    sc = with_changes(tether(100), {"solver.gtol": 1e-4, "solver.stage_gtol": 1e-2})
+    first = solve(sc).stages[0]["iterations"]  # the loose stage's own count: the budget ends with it
+    eq = solve(with_changes(sc, {"solver.maxiter": first}))
     assert not eq.converged
     assert len(eq.stages) == 1 and 1e-4 < eq.stages[0]["scaled_gradient"] <= 1e-2
     assert f"> {1e-4:g}: the solve stopped after a stage solved to solver.stage_gtol = 0.01" in eq.message
-    assert "solver.maxiter = 65 is spent" in eq.message
+    assert f"solver.maxiter = {first} is spent" in eq.message
     assert "edge condition lambda(S) = lambda0 not met" in eq.message
+
+
+def test_a_budget_spent_inside_a_loose_stage_keeps_the_minimisers_verdict():
+    """A budget too small for the loose stage itself: the minimiser did not
+    meet even the stage's tolerance, and the message is its own (no claim
+    about stage_gtol)."""
+    eq = solve(with_changes(tether(100), {"solver.gtol": 1e-4, "solver.stage_gtol": 1e-2, "solver.maxiter": 10}))
+    assert not eq.converged
+    assert eq.stages[0]["scaled_gradient"] > 1e-2
+    assert "stage_gtol" not in eq.message and eq.message.startswith("not converged")

@@ -97,7 +97,8 @@ class Equilibrium:
         Nodes, iterations and convergence (scaled gradient) of each
         coarse-to-fine stage; ``"tightened": True`` on a stage solved to
         ``solver.stage_gtol`` and then again to ``solver.gtol`` because its
-        resampled profile could not start the next stage.
+        resampled profile could not start the next stage, or before the
+        solve stopped on its drawn-in edge.
     wall_time_s : float
     message : str
     hessian_products : int
@@ -344,6 +345,8 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         # (before it places the next stage's nodes or ends the solve).
         nonlocal sol, x, multiplier, loose, tightened
         before = tally.iterations
+        tally.edge_iterations = 0
+        tally.pole_iterations = 0
         sol = solve_on_grid(scene, dt, x, tally=tally, phi=phi, phi_start=sol.phi, coat=coat,
                             multiplier=multiplier, phi_tol=COARSE_PHI_TOL)
         x, multiplier = sol.minimum.x, sol.multiplier
@@ -355,10 +358,13 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         if sol is not None or dt.size != count:
             dt_new, x_new = _next_nodes(scene, sol, dt, x, count, adaptive)
             fits = sol is None or Problem(dt_new, scene.membrane.area).admissible(x_new)
-            if not fits and loose and not tally.spent(scene.solver.maxiter):
+            if not fits and loose:
                 # The loosely solved stage cannot start the next one (its
                 # resampled profile crosses the axis).
                 tighten()
+                if tally.spent(scene.solver.maxiter):
+                    stop = _Stop("budget")
+                    break
                 dt_new, x_new = _next_nodes(scene, sol, dt, x, count, adaptive)
                 fits = Problem(dt_new, scene.membrane.area).admissible(x_new)
             if not fits:
@@ -386,8 +392,13 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         if tally.spent(scene.solver.maxiter):
             stop = _Stop("budget")
             break
-        if _exhausted(scene, sol, x, tally) and loose:
-            tighten()  # judged on the shape solved to gtol, not on the loose one
+        if loose and _edge_fraction(scene, sol.problem.profile(x)) < EXHAUSTED_EDGE:
+            # judged on the shape solved to gtol, not on the loose one (an edge
+            # root find at its floor is not re-solved: its radius is final)
+            tighten()
+            if tally.spent(scene.solver.maxiter):
+                stop = _Stop("budget")
+                break
         if _exhausted(scene, sol, x, tally):
             # The patch has lent most of its area: refining will not make a
             # reservoir of it (a force past the tether barrier would pull
@@ -482,8 +493,8 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     coat : field or None
     loose : float or None
         The ``solver.stage_gtol`` the last stage was solved to, when the
-        solve stopped after a loosely solved stage (its minimiser's verdict
-        is then against that tolerance, not ``solver.gtol``).
+        solve stopped after a loosely solved stage (a minimiser that met it
+        met that tolerance, not ``solver.gtol``: the message says so).
     """
     prob, m, multiplier = sol.problem, sol.minimum, sol.multiplier
     x = m.x
@@ -497,7 +508,8 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     parts["total"] = float(sum(parts.values()))
     converged = bool(m.converged and sol.loops_met and stop is None)
     notes = [m.message]
-    if loose is not None:
+    if loose is not None and m.converged and m.scaled_gradient > scene.solver.gtol:
+        # the minimiser met the stage's tolerance, not the scene's
         notes = [f"not converged (scaled gradient {m.scaled_gradient:.3g} > {scene.solver.gtol:g}: the solve"
                  f" stopped after a stage solved to solver.stage_gtol = {loose:g})"]
         if tally.edge is not None and tally.edge_failed is None:
