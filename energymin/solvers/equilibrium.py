@@ -342,7 +342,8 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
 
     def tighten():
         # Solve the last, loosely solved stage to solver.gtol on its own nodes
-        # (before it places the next stage's nodes or ends the solve).
+        # (before it places the next stage's nodes or ends the solve); True
+        # when that spent the iteration budget.
         nonlocal sol, x, multiplier, loose, tightened
         before = tally.iterations
         tally.edge_iterations = 0
@@ -353,6 +354,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         stages[-1] = {**_stage_record(stages[-1]["nodes"], stages[-1]["iterations"] + tally.iterations - before,
                                       sol), "tightened": True}
         loose, tightened = False, True
+        return tally.spent(scene.solver.maxiter)
 
     for i, count in enumerate(counts):
         if sol is not None or dt.size != count:
@@ -361,8 +363,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
             if not fits and loose:
                 # The loosely solved stage cannot start the next one (its
                 # resampled profile crosses the axis).
-                tighten()
-                if tally.spent(scene.solver.maxiter):
+                if tighten():  # the budget is spent
                     stop = _Stop("budget")
                     break
                 dt_new, x_new = _next_nodes(scene, sol, dt, x, count, adaptive)
@@ -395,8 +396,7 @@ def solve(scene, x0=None, dt0=None, phi=None, progress=None, coat=None, multipli
         if loose and _edge_fraction(scene, sol.problem.profile(x)) < EXHAUSTED_EDGE:
             # judged on the shape solved to gtol, not on the loose one (an edge
             # root find at its floor is not re-solved: its radius is final)
-            tighten()
-            if tally.spent(scene.solver.maxiter):
+            if tighten():  # the budget is spent
                 stop = _Stop("budget")
                 break
         if _exhausted(scene, sol, x, tally):
@@ -465,7 +465,7 @@ def _coarse(scene):
     loose = stage_gtol(s)
     if loose <= s.gtol:
         return scene
-    return with_changes(scene, {"solver.gtol": loose, "solver.stage_gtol": loose})
+    return with_changes(scene, {"solver.gtol": loose})
 
 
 def _edge_fraction(scene, profile):
@@ -508,15 +508,16 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     parts["total"] = float(sum(parts.values()))
     converged = bool(m.converged and sol.loops_met and stop is None)
     notes = [m.message]
+    edge_failed = tally.edge_failed
     if loose is not None and m.converged and m.scaled_gradient > scene.solver.gtol:
         # the minimiser met the stage's tolerance, not the scene's
         notes = [f"not converged (scaled gradient {m.scaled_gradient:.3g} > {scene.solver.gtol:g}: the solve"
                  f" stopped after a stage solved to solver.stage_gtol = {loose:g})"]
-        if tally.edge is not None and tally.edge_failed is None:
+        if tally.edge is not None and edge_failed is None:
             # the stage placed its edge to the loose tolerance: judge it against gtol's
             gap, tol = tally.edge.gap(p.area), tally.edge.tolerance(p.excess_area, scene.solver.gtol)
             if abs(gap) > tol:
-                tally.edge_failed = (prob.edge_radius, gap, tol)
+                edge_failed = (prob.edge_radius, gap, tol)
     crosses = bool(len(self_intersections(p.r, p.z)))
     if crosses:
         notes.append("the profile crosses itself (the membrane overlaps; the model has no steric repulsion)")
@@ -556,8 +557,8 @@ def _equilibrium(scene, sol, tally, stages, stage_count, stop, t_start, coat=Non
     if tally.ring_iterations >= MAX_OUTER:
         notes.append(f"the fixed point of the pressure on a region (pressure.area) not reached in {MAX_OUTER} "
                      "iterations of its frozen ring force")
-    if tally.edge is not None and tally.edge_failed is not None and not exhausted:  # the exhausted note says it
-        radius, gap, tol = tally.edge_failed
+    if tally.edge is not None and edge_failed is not None and not exhausted:  # the exhausted note says it
+        radius, gap, tol = edge_failed
         notes.append(
             f"edge condition lambda(S) = lambda0 not met: the patch clamped at edge radius {radius:.6g} nm"
             f" holds {gap:+.3g} nm^2 more than membrane.area (tolerance {tol:.2g} nm^2) after"
