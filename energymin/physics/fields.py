@@ -58,18 +58,21 @@ class CoatStep:
         # both -> 0 beyond the coat, so cells outside it integrate to zero
         # without cancellation, and both are exact differences inside it.
         w = self.width
-        f1 = -0.5 * w * np.logaddexp(0.0, -2.0 * (a - self.area) / w)
+        f1 = -0.5 * w * self._spread(a)
         f2 = f1 + 0.5 * w * self._sigma(a)
         return f1, f2
+
+    def _spread(self, a):
+        # log(1 + e^(-2u)) = -F1 / (w/2)
+        return np.logaddexp(0.0, (a - self.area) * (-2.0 / self.width))
 
     def integral(self, bounds, a_node=None):
         """Integral of C over consecutive intervals of ``a``, (..., m) nm.
 
         Parameters as :meth:`integrals`: ``bounds`` (..., m+1) nm^2, ``a_node`` unused.
         """
-        # value * (F1(b) - F1(a)), F1 of _primitives
-        spread = np.logaddexp(0.0, (bounds - self.area) * (-2.0 / self.width))
-        return (-0.5 * self.width * self.value) * np.diff(spread, axis=-1)
+        # value * (F1(b) - F1(a)), F1 of _primitives, its constant factor folded
+        return (-0.5 * self.width * self.value) * np.diff(self._spread(bounds), axis=-1)
 
     def integrals(self, bounds, a_node=None):
         """Integrals of C and C^2 over consecutive intervals of ``a``.
@@ -88,8 +91,8 @@ class CoatStep:
         int_c2 : (..., m) float
             Integral of C^2 over each interval, dimensionless.
         """
-        _, f2 = self._primitives(bounds)
-        return self.integral(bounds), self.value**2 * np.diff(f2, axis=-1)
+        f1, f2 = self._primitives(bounds)
+        return self.value * np.diff(f1, axis=-1), self.value**2 * np.diff(f2, axis=-1)
 
 
 class ScaledCoat:

@@ -86,14 +86,14 @@ def zero_column(x):
     return numpy.zeros(numpy.shape(x)[:-1] + (1,))
 
 
-def _weighted_sum(x, w):
-    """sum(x * w) over the last axis, (..., n) -> (...,).
+def _weighted_sum(x, w, keepdims=False):
+    """sum(x * w) over the last axis, (..., n) -> (...,) (or (..., 1) with ``keepdims``).
 
     Not ``np.dot``: BLAS adds the rows of a batch in another order than a
     single row, and a batch must give each profile's value to the last bit
     (:mod:`energymin.solvers.hessian` differences gradients across batches).
     """
-    return np.sum(x * w, axis=-1)
+    return np.sum(x * w, axis=-1, keepdims=keepdims)
 
 
 def _cumsum0(x):
@@ -488,7 +488,7 @@ class _UnitScale:
     @property
     def area(self):
         p = self._profile
-        return np.sum(p._cos * p._seg.area, axis=-1, keepdims=True)
+        return _weighted_sum(p._cos, p._seg.area, keepdims=True)
 
     @property
     def H(self):
