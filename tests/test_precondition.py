@@ -118,3 +118,129 @@ def test_gauss_newton_on_solved_shapes(name):
     cond, cond_raw = ev.max() / ev.min(), ev_raw.max() / ev_raw.min()
     assert cond < COND_LIMIT[name], (cond, cond_raw)
     assert cond < cond_raw / 20.0, (cond, cond_raw)
+
+
+# --- The O(n) factor of the Gauss-Newton estimate (energymin.solvers.gauss_newton_factor) ---
+
+def _factor_matrix(pre):
+    """S of x = x0 + S y, (n, size), column by column."""
+    return np.column_stack([pre.to_x(e) - pre.x0 for e in np.eye(pre.x0.size)])
+
+
+@pytest.mark.parametrize("name", list(SOLVED))
+def test_the_factor_is_a_square_root_of_the_inverse_estimate(name):
+    """S S^T = M^-1 for the dense estimate M of the same terms, and the gradient
+    map is S's transpose: on a bud (tridiagonal bending only), a linker-confined
+    force (weights on every height) and a tether (vertical segments, whose
+    l cos psi vanish, and the pole's weight)."""
+    eq = solved(name)
+    prob, x = eq.problem, np.asarray(eq.x, float)
+    pre = precondition.Preconditioner(prob, x)
+    assert pre.kind == "gauss-newton"
+    M = precondition.gauss_newton(prob, x) / prob.kappa
+    M = M + 1e-10 * np.diag(np.diag(M))
+    S = _factor_matrix(pre)
+    assert rel(S @ S.T @ M, np.eye(x.size)) < 1e-7
+    gradient_map = np.column_stack([pre.gradient(e) for e in np.eye(x.size)])
+    assert np.allclose(gradient_map, S.T, rtol=0, atol=1e-12 * np.abs(S).max())
+
+
+@pytest.mark.parametrize("name", list(SOLVED))
+def test_the_factor_is_the_dense_cholesky_factor(name):
+    """L^-1 g and L^-T y of the structured recursion are the dense Cholesky
+    factor's (scipy.linalg.cholesky of the same regularised M), to rounding."""
+    eq = solved(name)
+    prob, x = eq.problem, np.asarray(eq.x, float)
+    pre = precondition.Preconditioner(prob, x)
+    M = precondition.gauss_newton(prob, x) / prob.kappa
+    L = cholesky(M + 1e-10 * np.diag(np.diag(M)), lower=True)
+    g = np.random.default_rng(1).normal(size=x.size)
+    assert rel(pre.gradient(g), solve_triangular(L, g, lower=True)) < 1e-10
+    assert rel(pre.to_x(g) - x, solve_triangular(L, g, lower=True, trans="T")) < 1e-10
+
+
+def test_the_factor_holds_where_segments_are_vertical_and_weights_vanish():
+    """A tether's tube (cos psi = 0 to 1e-6) with linker weights zero on half
+    the nodes: D and W singular, M positive definite, and S S^T = M^-1 still."""
+    from energymin.physics.terms import GaussNewton
+    from energymin.solvers.gauss_newton_factor import GaussNewtonFactor
+    rng = np.random.default_rng(3)
+    n = 80
+    slope = rng.uniform(0.5, 2.0, n) * np.where(np.arange(n) % 3 == 0, 1e-9, 1.0)
+    slope[10:30] = 0.0  # vertical
+    main, below = rng.uniform(1.0, 2.0, n), rng.uniform(-1.0, 1.0, n)
+    area = rng.uniform(0.5, 1.5, n + 1)
+    estimate = GaussNewton(diagonal=area[:-1] * main**2 + area[1:] * below**2,
+                           superdiagonal=area[1:-1] * below[:-1] * main[1:],
+                           heights=np.where(np.arange(n + 1) % 2 == 0, rng.uniform(0.0, 5.0, n + 1), 0.0))
+    dz = -np.triu(np.ones((n + 1, n))) * slope[None, :]
+    dH = np.zeros((n + 1, n))
+    dH[np.arange(n), np.arange(n)] = main
+    dH[np.arange(n) + 1, np.arange(n)] = below
+    M = (dH.T * area) @ dH + dz.T @ (dz * estimate.heights[:, None])
+    M = M + 1e-10 * np.diag(np.diag(M))
+    factor = GaussNewtonFactor(estimate, slope)
+    S = np.column_stack([factor.step(e) for e in np.eye(n)])
+    assert rel(S @ S.T @ M, np.eye(n)) < 1e-8
+    g = rng.normal(size=n)
+    assert rel(factor.solve(g), np.linalg.solve(M, g)) < 1e-8
+
+
+@pytest.mark.parametrize("name, amplitude", [("tether", 0.2), ("bud", 0.1)])
+def test_lbfgs_takes_the_dense_factors_path(name, amplitude):
+    """The O(n) factor is the dense Cholesky factor of the same estimate (the
+    preconditioner until 2026-12-22): L-BFGS takes the same iterates, energy
+    by energy.  (Not every start shows it: from the linker-confined shape at
+    amplitude 0.2, whose first line search meets a profile crossing the axis,
+    two runs with the dense factor itself parted at the second iteration
+    after a change of rounding, 2.86e6 against 2.84e6 pN nm.)"""
+    from scipy.linalg import cho_factor
+    from energymin.solvers import minimizer
+
+    class Dense:
+        def __init__(self, problem, x):
+            M = precondition.gauss_newton(problem, x) / problem.kappa
+            self.L = cho_factor(M + 1e-10 * np.diag(np.diag(M)), lower=True)[0]
+
+        def step(self, y):
+            return solve_triangular(self.L, y, lower=True, trans="T")
+
+        def transpose(self, g):
+            return solve_triangular(self.L, g, lower=True)
+
+    eq = solved(name)
+    x0 = eq.x + amplitude * np.sin(0.37 * np.arange(eq.x.size))  # 12 and 17 iterations
+    runs = {}
+    for label, make in (("banded", precondition.gauss_newton_factor), ("dense", Dense)):
+        original = precondition.gauss_newton_factor
+        precondition.gauss_newton_factor = make
+        try:
+            runs[label] = minimizer.minimize(eq.problem, x0, gtol=1e-6)
+        finally:
+            precondition.gauss_newton_factor = original
+    banded, dense = runs["banded"], runs["dense"]
+    assert banded.converged and dense.converged
+    assert abs(banded.iterations - dense.iterations) <= 1 and dense.iterations >= 10
+    k = min(banded.iterations, dense.iterations) - 1
+    assert np.allclose(banded.log.energy[:k], dense.log.energy[:k], rtol=1e-11, atol=0)
+
+
+def test_gauss_newton_beyond_max_dense():
+    """Beyond MAX_DENSE unknowns the minimiser keeps the Gauss-Newton change of
+    variables (the diagonal one took the 1600-node tether 3017 iterations
+    against 187 at 800 nodes, docs/performance.md)."""
+    n = precondition.MAX_DENSE + 300
+    scene = scene_from_dict(dict(SOLVED["tether"], mesh={"nodes": n + 1}))
+    from energymin.physics.model import build_terms as terms_of
+    prob = Problem(grid.graded(n, 0.3), scene.membrane.area,
+                   terms_of(scene, pole_multiplier=2.0, pole_penalty_weight=5.0), scene.membrane.kappa)
+    x = 0.2 * np.sin(np.linspace(0.0, np.pi, n))
+    pre = precondition.Preconditioner(prob, x)
+    assert pre.kind == "gauss-newton"
+    g = np.random.default_rng(0).normal(size=n)
+    # S S^T g = M^-1 g, checked through M, which only here is formed densely
+    found = prob.gauss_newton(x)
+    estimate, lin = found
+    M = estimate.dense(lin) / prob.kappa
+    M = M + 1e-10 * np.diag(np.diag(M))
+    assert rel(M @ (pre.to_x(pre.gradient(g)) - x), g) < 1e-7

@@ -12,10 +12,21 @@ Each term may supply a positive semi-definite Gauss-Newton estimate of its
 Hessian from the linearisation of the geometry
 (:mod:`energymin.solvers.linearisation`): d z / d psi and d H / d psi with
 the segment lengths held fixed; the problem hands them over
-(:meth:`~energymin.solvers.problem.Problem.hessian_estimates`).  Their sum
-M is factorised, M = L L^T, and the minimiser works in y with
-x = x0 + L^-T y, where the Hessian is close to the identity.  Where no term
-has an estimate, or the factorisation fails, the Hessian diagonal estimate
+(:meth:`~energymin.solvers.problem.Problem.gauss_newton`).  Their sum M
+(a tridiagonal matrix plus weights on the node heights) is factorised,
+M = L L^T, and the minimiser works in y with x = x0 + L^-T y, where the
+Hessian is close to the identity.  Below ``STRUCTURED_FROM`` = 200 unknowns
+M is formed and factorised densely; from there its Cholesky factor comes
+from the structure in O(n)
+(:class:`~energymin.solvers.gauss_newton_factor.GaussNewtonFactor`), at any
+size.  (Until 2026-12-22 the dense factorisation, O(n^3), served up to
+``MAX_DENSE`` unknowns and the diagonal estimate beyond, which took the
+tether from 187 iterations at 800 nodes to 3017 at 1600; docs/performance.md,
+"Cost against size".  The dense route is kept below 200 unknowns, where it
+costs as little: under the structured factor the extremes suite's coat of
+several minima, C = 0.03 1/nm at 100 nodes, took another path, whose
+resampled profile crossed the axis.)  Where no term has an estimate, or the
+factorisation fails, the Hessian diagonal estimate
 (:meth:`~energymin.solvers.problem.Problem.hessian_diagonal`) is used
 instead.
 
@@ -33,14 +44,18 @@ import numpy
 from scipy.linalg import cho_factor, solve_triangular
 
 # MAX_DENSE: the largest number of unknowns for a dense Hessian or
-# factorisation (O(n^3)); beyond it the diagonal estimate is used.
-from energymin.solvers.hessian import MAX_DENSE, minimiser_hessian, modified_cholesky
+# factorisation (O(n^3)); beyond it the Hessian preconditioner uses Gauss-Newton.
+from energymin.solvers.gauss_newton_factor import GaussNewtonFactor
+from energymin.solvers.hessian import MAX_DENSE, STRUCTURED_FROM, minimiser_hessian, modified_cholesky
 
-__all__ = ["gauss_newton", "Preconditioner", "MAX_DENSE"]
+__all__ = ["gauss_newton", "gauss_newton_factor", "Preconditioner", "MAX_DENSE"]
 
 
 def gauss_newton(problem, x):
-    """The sum of the terms' Gauss-Newton Hessian estimates at x, or None.
+    """The sum of the terms' Gauss-Newton Hessian estimates at x as a dense matrix, or None.
+
+    O(n^2): for checks and studies; the minimiser factorises the estimate
+    without forming it (:class:`Preconditioner`).
 
     Parameters
     ----------
@@ -57,19 +72,50 @@ def gauss_newton(problem, x):
     x = numpy.asarray(x, float)
     if x.size > MAX_DENSE:
         return None
-    estimates = problem.hessian_estimates(x)
-    if not estimates:
+    found = problem.gauss_newton(x)
+    if found is None:
         return None
-    M = sum(estimates.values())
+    estimate, lin = found
+    M = estimate.dense(lin)
     return 0.5 * (M + M.T)
+
+
+def gauss_newton_factor(problem, x):
+    """:class:`GaussNewtonFactor` of the Gauss-Newton estimate at x, scaled by
+    ``1 / problem.kappa``; None when no term has an estimate or it is not
+    positive definite."""
+    found = problem.gauss_newton(numpy.asarray(x, float))
+    if found is None:
+        return None
+    estimate, lin = found
+    scale = 1.0 / problem.kappa
+    scaled = type(estimate)(*(None if part is None else part * scale for part in estimate))
+    try:
+        return GaussNewtonFactor(scaled, lin.slope)
+    except numpy.linalg.LinAlgError:  # not positive definite
+        return None
+
+
+def _dense_gauss_newton(problem, x):
+    # The lower Cholesky factor of the estimate over kappa, formed densely, or None.
+    M = gauss_newton(problem, x)
+    if M is None:
+        return None
+    M = M / problem.kappa
+    M = M + 1e-10 * numpy.diag(numpy.maximum(numpy.diag(M), 1e-300))
+    try:
+        return cho_factor(M, lower=True, check_finite=False)[0]
+    except numpy.linalg.LinAlgError:
+        return None
 
 
 class Preconditioner:
     """The change of variables x = x0 + S y used inside the minimiser.
 
-    ``S = L^-T`` from the Cholesky factor of the Gauss-Newton estimate
-    (scaled by the energy scale), or a diagonal S from the Hessian diagonal
-    estimate.
+    ``S = L^-T`` from the Cholesky factor L of the Gauss-Newton estimate
+    (scaled by the energy scale; dense below ``STRUCTURED_FROM`` unknowns,
+    :class:`GaussNewtonFactor` from there) or of the modified Hessian, or a
+    diagonal S from the Hessian diagonal estimate.
 
     Parameters
     ----------
@@ -95,6 +141,7 @@ class Preconditioner:
         self.x0 = numpy.asarray(x0, float).copy()
         self.kind = "diagonal"
         self._chol = None
+        self._factor = None
         self.hessians = 0
         if kind == "hessian" and self.x0.size <= MAX_DENSE:
             L = None if memory is None else memory.get(problem.dt)
@@ -108,29 +155,29 @@ class Preconditioner:
                 self._chol = L / numpy.sqrt(problem.kappa)  # of the Hessian of E / kappa
                 self.kind = "hessian"
         if kind in ("gauss-newton", "hessian") and self._chol is None:
-            M = gauss_newton(problem, self.x0)
-            if M is not None:
-                M = M / problem.kappa
-                d = numpy.diag(M)
-                M = M + 1e-10 * numpy.diag(numpy.maximum(d, 1e-300))
-                try:
-                    self._chol = cho_factor(M, lower=True, check_finite=False)[0]
-                    self.kind = "gauss-newton"
-                except numpy.linalg.LinAlgError:
-                    self._chol = None
-        if self._chol is None:
+            if self.x0.size < STRUCTURED_FROM:
+                self._chol = _dense_gauss_newton(problem, self.x0)
+            else:
+                self._factor = gauss_newton_factor(problem, self.x0)
+            if self._chol is not None or self._factor is not None:
+                self.kind = "gauss-newton"
+        if self._chol is None and self._factor is None:
             diagonal = problem.hessian_diagonal(self.x0)
             # A unit step in y turns no segment by more than 1 rad.
             self._scale = numpy.sqrt(numpy.min(diagonal) / diagonal)
 
     def to_x(self, y):
-        """Unknowns from the scaled variables."""
+        """Unknowns from the scaled variables, (n,)."""
+        if self._factor is not None:
+            return self.x0 + self._factor.step(y)
         if self._chol is None:
             return self.x0 + y * self._scale
         return self.x0 + solve_triangular(self._chol, y, lower=True, trans="T", check_finite=False)
 
     def gradient(self, g):
-        """Gradient in y from the gradient in x (S^T g)."""
+        """Gradient in y from the gradient in x (S^T g), (n,)."""
+        if self._factor is not None:
+            return self._factor.transpose(g)
         if self._chol is None:
             return g * self._scale
         return solve_triangular(self._chol, g, lower=True, check_finite=False)

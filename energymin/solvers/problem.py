@@ -12,7 +12,7 @@ gradient (:meth:`Problem.energy`, autograd, also of a batch of
 profiles), which unknowns describe a
 surface (:meth:`Problem.admissible`), and the Hessian estimates a
 preconditioner may use (:meth:`Problem.hessian_diagonal`,
-:meth:`Problem.hessian_estimates`).  When to stop is the minimiser's
+:meth:`Problem.gauss_newton`).  When to stop is the minimiser's
 (:mod:`energymin.solvers.stopping`).
 """
 
@@ -123,16 +123,41 @@ class Problem:
         lengths = numpy.asarray(lengths_for_area(x, self.dt, self.area))
         return hessian_diagonal_for_lengths(x, lengths, self.kappa)
 
-    def hessian_estimates(self, x):
-        """The Gauss-Newton Hessian estimate of each term that carries one.
+    def gauss_newton(self, x):
+        """The terms' Gauss-Newton Hessian estimates at ``x``, summed, with the linearisation.
 
         Each term may carry a positive semi-definite estimate of its Hessian
-        in the angles (:attr:`energymin.physics.terms.Term.hessian_estimate`),
-        built from the geometry linearised at ``x`` with the segment lengths
-        held fixed (:func:`energymin.solvers.linearisation.linearise`).  Used
-        only to precondition the minimiser
-        (:func:`energymin.solvers.precondition.gauss_newton` sums them).
+        in the angles (:attr:`energymin.physics.terms.Term.hessian_estimate`,
+        a :class:`~energymin.physics.terms.GaussNewton`), built from the
+        geometry linearised at ``x`` with the segment lengths held fixed
+        (:func:`energymin.solvers.linearisation.linearise`).  Used only to
+        precondition the minimiser
+        (:class:`energymin.solvers.gauss_newton_factor.GaussNewtonFactor`).
         Plain numpy: not for differentiation.
+
+        Parameters
+        ----------
+        x : (n,) float
+            Segment angles, rad.
+
+        Returns
+        -------
+        (GaussNewton, Linearisation) or None
+            None when no term has an estimate (the profile is then not
+            linearised).
+        """
+        estimates = self._gauss_newton_terms(x)
+        if estimates is None:
+            return None
+        parts, lin = estimates
+        parts = list(parts.values())
+        total = parts[0]
+        for part in parts[1:]:
+            total = total + part
+        return total, lin
+
+    def hessian_estimates(self, x):
+        """The Gauss-Newton Hessian estimate of each term that carries one, as dense matrices.
 
         Parameters
         ----------
@@ -143,15 +168,24 @@ class Problem:
         -------
         dict of str -> (n, n) float
             pN nm / rad^2, one entry per term with an estimate, in the order
-            of :attr:`terms`; empty when no term has one (the profile is then
-            not linearised).
+            of :attr:`terms`; empty when no term has one.  O(n^2): for checks
+            (:meth:`gauss_newton` is what the minimiser uses).
         """
+        estimates = self._gauss_newton_terms(x)
+        if estimates is None:
+            return {}
+        parts, lin = estimates
+        return {name: part.dense(lin) for name, part in parts.items()}
+
+    def _gauss_newton_terms(self, x):
+        # ({name: GaussNewton} of the terms with an estimate, Linearisation), or None
         estimators = {name: t.hessian_estimate for name, t in self.terms.items()
                       if getattr(t, "hessian_estimate", None)}
         if not estimators:
-            return {}
+            return None
         lin = linearise(self.profile(numpy.asarray(x, float)))
-        return {name: estimate(lin) for name, estimate in estimators.items()}
+        parts = {name: estimate(lin) for name, estimate in estimators.items()}
+        return parts, lin
 
 
 def hessian_diagonal_for_lengths(x, lengths, kappa):

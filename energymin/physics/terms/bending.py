@@ -23,7 +23,7 @@ energy error at 800 nodes; docs/discretisation.md, section 4).
 
 import autograd.numpy as np
 
-from energymin.physics.terms import Term
+from energymin.physics.terms import GaussNewton, Term
 
 __all__ = ["energy", "term", "cell_bounds", "hessian_estimate"]
 
@@ -53,8 +53,16 @@ def energy(profile, kappa, coat=None):
 
 
 def hessian_estimate(lin, kappa):
-    """Gauss-Newton estimate 2 kappa dH^T diag(A) dH of the bending Hessian, (n, n) pN nm / rad^2."""
-    return 2.0 * kappa * (lin.dH.T * lin.profile.cell_area) @ lin.dH
+    """Gauss-Newton estimate 2 kappa dH^T diag(A) dH of the bending Hessian (:class:`GaussNewton`).
+
+    ``dH`` is bidiagonal (H_j reads the segments j-1 and j), so the estimate
+    is tridiagonal: ``T[j, j] = 2 kappa (A_j dH[j, j]^2 + A_j+1 dH[j+1, j]^2)``
+    and ``T[j, j+1] = 2 kappa A_j+1 dH[j+1, j] dH[j+1, j+1]``.
+    """
+    area = lin.profile.cell_area
+    main, below = lin.dH_diagonal, lin.dH_below
+    return GaussNewton(diagonal=2.0 * kappa * (area[:-1] * main**2 + area[1:] * below**2),
+                       superdiagonal=2.0 * kappa * area[1:-1] * below[:-1] * main[1:])
 
 
 def term(kappa, coat=None):

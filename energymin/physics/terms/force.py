@@ -11,7 +11,7 @@ outward); see :mod:`energymin.solvers.mechanics`.
 
 import numpy
 
-from energymin.physics.terms import Term
+from energymin.physics.terms import GaussNewton, Term
 
 __all__ = ["energy", "term", "pole_constraint", "pole_constraint_hessian_estimate", "pole_constraint_term"]
 
@@ -43,9 +43,11 @@ def pole_constraint(profile, height, multiplier, penalty_weight):
 
 
 def pole_constraint_hessian_estimate(lin, penalty_weight):
-    """The penalty's Gauss-Newton Hessian mu dz0^T dz0 (rank one), (n, n) pN nm / rad^2."""
-    row = lin.dz[0]
-    return penalty_weight * numpy.outer(row, row)
+    """The penalty's Gauss-Newton Hessian mu dz0^T dz0 (rank one; :class:`GaussNewton`: the
+    weight mu on the pole's height)."""
+    heights = numpy.zeros(lin.slope.shape[0] + 1)
+    heights[0] = penalty_weight
+    return GaussNewton(heights=heights)
 
 
 def pole_constraint_term(height, multiplier, penalty_weight):

@@ -10,7 +10,7 @@ material coordinate (:mod:`energymin.physics.fields`).
 import autograd.numpy as np
 import numpy
 
-from energymin.physics.terms import Term
+from energymin.physics.terms import GaussNewton, Term
 
 __all__ = ["energy", "term", "hessian_estimate"]
 
@@ -32,10 +32,10 @@ def energy(profile, stiffness, density, phi):
 
 
 def hessian_estimate(lin, stiffness, density, phi):
-    """Gauss-Newton Hessian dz^T diag(rho k_lin phi A) dz of the springs, (n, n) pN nm / rad^2."""
+    """Gauss-Newton Hessian dz^T diag(rho k_lin phi A) dz of the springs (:class:`GaussNewton`:
+    weights on the node heights)."""
     p = lin.profile
-    weight = density * stiffness * numpy.asarray(phi.at(p.a_node)) * p.cell_area
-    return lin.dz.T @ (lin.dz * weight[:, None])
+    return GaussNewton(heights=density * stiffness * numpy.asarray(phi.at(p.a_node)) * p.cell_area)
 
 
 def term(stiffness, density, phi):

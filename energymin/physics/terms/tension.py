@@ -13,7 +13,7 @@ the polyline and avoids the cancellation of two areas of order 1e7 nm^2.
 
 import numpy
 
-from energymin.physics.terms import Term
+from energymin.physics.terms import GaussNewton, Term
 
 __all__ = ["energy", "term", "hessian_estimate"]
 
@@ -25,10 +25,10 @@ def energy(profile, tension):
 
 def hessian_estimate(lin, tension):
     """Diagonal estimate of the tension Hessian: d^2/dpsi_j^2 of the segment's
-    excess area 4 pi r_mid l sin^2(psi/2), (n, n) pN nm / rad^2."""
+    excess area 4 pi r_mid l sin^2(psi/2) (:class:`GaussNewton`, diagonal)."""
     p = lin.profile
     r_mid = 0.5 * (p.r[:-1] + p.r[1:])
-    return numpy.diag(tension * 2.0 * numpy.pi * r_mid * p.lengths * numpy.abs(numpy.cos(p.psi)))
+    return GaussNewton(diagonal=tension * 2.0 * numpy.pi * r_mid * p.lengths * numpy.abs(numpy.cos(p.psi)))
 
 
 def term(tension):
