@@ -318,3 +318,28 @@ def test_newton_counts_its_hessians_in_the_records(tmp_path):
     write_run(eq, tmp_path / "out")
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["hessians"] == eq.hessians
     assert small().to_dict()["hessians"] == 0
+
+
+
+
+def test_newton_goes_on_where_lbfgs_stalls(monkeypatch):
+    """Where L-BFGS's line searches fail above gtol (status "stalled"), the
+    minimiser goes on with Newton from that point: here L-BFGS is made to stall
+    after a few iterations, and the result converges, says so, and counts and
+    logs the iterations of both."""
+    from energymin.solvers import minimizer
+
+    eq = solve(tether(NODES))
+    x0 = eq.x + 0.02 * np.sin(0.37 * np.arange(eq.x.size))
+    real = minimizer._lbfgs
+
+    def stalls(problem, x, gtol, maxiter, *args):
+        m = real(problem, x, gtol, 3, *args)  # three iterations, then as if the line search failed
+        return minimizer.replace(m, status="stalled", converged=False)
+
+    monkeypatch.setattr(minimizer, "_lbfgs", stalls)
+    m = minimize(eq.problem, x0, gtol=1e-8)
+    assert m.converged and m.scaled_gradient <= 1e-8
+    assert "Newton after L-BFGS stalled" in m.message
+    assert m.iterations > 3 and len(m.log.energy) == m.iterations
+    assert np.all(np.diff(m.log.energy) <= 1e-9 * abs(m.log.energy[0]))

@@ -185,7 +185,8 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
         raise ValueError(f"unknown precondition {precondition!r}; known: {', '.join(PRECONDITIONERS)}")
     x0 = numpy.asarray(x0, float)
     if method == "lbfgs" or not problem.admissible(x0):
-        return _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+        m = _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+        return _polished(problem, m, gtol, maxiter, memory) if m.status == "stalled" else m
     if method == "newton":
         m = newton(problem, x0, gtol, maxiter, memory=memory)
     else:
@@ -208,6 +209,29 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
     return replace(rest, iterations=m.iterations + rest.iterations, evaluations=m.evaluations + rest.evaluations,
                    hessians=m.hessians + rest.hessians, restarts=m.restarts + rest.restarts, log=log,
                    message=f"{rest.message} (L-BFGS after {method} stalled: {m.message})")
+
+
+def _polished(problem, m, gtol, maxiter, memory):
+    """Newton from where L-BFGS stalled (its line searches failed above gtol).
+
+    Near a minimum, where the energy changes by little more than its
+    rounding, L-BFGS's line search can fail on every restart while one
+    Newton step converges: measured on the 0.1% preset's tether (400 nodes),
+    2 of 20 solves at rounding-perturbed areas stopped at a scaled gradient
+    of 1.2e-7 and 1.3e-7 against 1e-7, and from the one such point examined
+    Newton converged in 1 iteration (benchmarks/stalls.py).  Returns
+    Newton's result when it ends nearer (a smaller scaled gradient),
+    L-BFGS's point otherwise; either with the counts and log of both.
+    """
+    polish = newton(problem, m.x, gtol, max(1, maxiter - m.iterations),
+                    log=(list(m.log.energy), list(m.log.scaled_gradient)),
+                    counts=(m.iterations, m.evaluations), memory=memory)
+    if polish.scaled_gradient < m.scaled_gradient:
+        return replace(polish, restarts=m.restarts, hessians=m.hessians + polish.hessians,
+                       message=f"{polish.message} (Newton after L-BFGS stalled: {m.message})")
+    return replace(m, iterations=polish.iterations, evaluations=polish.evaluations,
+                   hessians=m.hessians + polish.hessians, log=polish.log,
+                   message=f"{m.message} (and Newton from there: {polish.message})")
 
 
 def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory=None):
