@@ -113,8 +113,9 @@ def test_linkers_hold_what_the_bare_membrane_cannot(fast):
 def test_neck_finer_than_the_nodes_keeps_an_admissible_result():
     """A 3 nm neck on a stiff, tense membrane (C = 0.032 1/nm; the fast case
     C = 0.03 converges since the coat edge has its share of the nodes):
-    refining from 41 to 50 nodes would pass the neck through the axis; the
-    solve keeps the 41-node result."""
+    refining would pass the neck through the axis (from 41 to 50 nodes, or,
+    with another rounding of the path, from 50 to 100); the solve keeps the
+    last stage's result."""
     case = extremes.Case("coat C=0.032 kappa=150kBT lambda=0.1", "coat",
                          {"membrane": {"kappa_kBT": 150.0, "tension": 0.1},
                           "curvature": {"value": 0.032, "area": extremes.COAT_AREA}})
@@ -122,7 +123,8 @@ def test_neck_finer_than_the_nodes_keeps_an_admissible_result():
     status, reason, checks = extremes.classify(eq)
     assert status == "stopped" and "crosses the axis" in reason
     assert checks["admissible"] and np.all(eq.profile.r[1:] > 0)
-    assert "at 41 nodes" in reason
+    assert "stopped after stage" in reason and f"at {eq.nodes} nodes" in reason
+    assert len(eq.stages) < 4  # the plan: 41, 50, 100 nodes and the adapted 100
 
 
 def test_run_grid_and_table_of_one_case():
@@ -150,14 +152,15 @@ def test_whole_grid(tmp_path):
 
 def test_a_set_option_reaches_the_solver():
     """``--set solver.method=newton`` changes the minimiser of every case: the
-    20-node tether takes Hessians under Newton and none under L-BFGS, and both
-    reach the same energy (within gtol's promise) with the pole held at 3000 nm."""
+    20-node tether takes more Hessians under Newton than under L-BFGS (none, or
+    those of a Newton finish where L-BFGS stalls), and both reach the same
+    energy (within gtol's promise) with the pole held at 3000 nm."""
     case = next(c for c in extremes.FAST if c.name == "tether nodes=20")
     overrides = extremes.parse_overrides(["solver.method=newton"])
     assert case.scene(overrides).solver.method == "newton"
     lbfgs, newton = extremes.run_case(case), extremes.run_case(case, overrides)
     assert lbfgs["status"] == newton["status"] == "converged"
-    assert lbfgs["hessians"] == 0 < newton["hessians"]
+    assert lbfgs["hessians"] < newton["hessians"]
     assert newton["pole_height"] == pytest.approx(3000.0, rel=1e-6)
     assert newton["energy"] == pytest.approx(lbfgs["energy"], rel=1e-6)
 

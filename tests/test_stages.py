@@ -55,23 +55,32 @@ def test_loose_stages_keep_the_discretisation_error_of_the_small_force():
     assert loose.pole_height == pytest.approx(tight.pole_height, rel=1e-3)
 
 
-def test_a_loose_stage_that_cannot_start_the_next_is_tightened():
-    """The extremes suite's coat C = 0.03 1/nm, kappa 150 kBT, lambda 0.1:
-    solved to 1e-3, its first stage resampled onto the next stage's nodes
-    passes through the axis (the solve stopped there before the fallback).
-    That stage is then solved to gtol, the stages left as well, and the solve
-    converges.  Its energy is not compared with the all-tight solve's: this
-    scene has several minima close together (docs/accuracy.md, "Under solver
-    settings"), and which one a path ends in moved by 1.4% with the rounding
-    of the fused energy expressions (5002.7 -> 5073.5 pN nm all tight)."""
-    case = next(c for c in FAST if c.name == "coat C=0.03 kappa=150kBT lambda=0.1")
-    sc = case.scene()
-    loose = solve(with_changes(sc, {"solver.stage_gtol": 1e-3}))
+def test_a_loose_stage_that_cannot_start_the_next_is_tightened(monkeypatch):
+    """A loosely solved stage whose profile, resampled onto the next stage's
+    nodes, would cross the axis is solved again to gtol before it places them,
+    and so are the stages after it; the solve converges.  The extremes suite's
+    coat C = 0.03 1/nm, kappa 150 kBT, lambda 0.1 did this at stage_gtol 1e-3
+    until the rounding of its path changed (a scene of several minima close
+    together, docs/accuracy.md, "Under solver settings"); here the first
+    resample is made to cross, on the small force at the 1% preset's stages."""
+    from energymin.solvers import equilibrium
+    from energymin.solvers.problem import Problem
+
+    checks = []
+
+    class FirstResampleCrosses(Problem):
+        def admissible(self, x):
+            checks.append(1)
+            return len(checks) > 1 and super().admissible(x)
+
+    monkeypatch.setattr(equilibrium, "Problem", FirstResampleCrosses)
+    sc = with_changes(small_force(100), {"solver.gtol": 1e-4, "solver.stage_gtol": 1e-2})
+    loose = solve(sc)
     assert loose.converged, loose.message
-    assert loose.stages[0].get("tightened")
+    assert checks and loose.stages[0].get("tightened")
     assert all(st["scaled_gradient"] <= sc.solver.gtol for st in loose.stages)
     assert loose.iterations == sum(st["iterations"] for st in loose.stages)
-    assert not loose.crosses_itself
+    assert loose.pole_height == pytest.approx(solve(small_force(100)).pole_height, rel=1e-3)
 
 
 def test_a_solve_stopped_after_a_loose_stage_is_judged_against_gtol():
