@@ -17,7 +17,9 @@ force and a tether.  Here:
   is below ``gtol``: that, and only that, is *converged*
   (:mod:`energymin.solvers.stopping`);
 * a line-search failure above the tolerance is retried from the point
-  reached with a fresh history (and a fresh preconditioner), a few times.
+  reached with a fresh history (and a fresh preconditioner), a few times,
+  while the runs lower the energy; where L-BFGS stalls so (status
+  ``"stalled"``), Newton goes on from its point (:func:`_polished`).
 
 The result is a :class:`~energymin.solvers.result.Minimum`: the point, the
 status and message of the stop, the counts and the iteration log.
@@ -216,12 +218,13 @@ def _polished(problem, m, gtol, maxiter, memory):
 
     Near a minimum, where the energy changes by little more than its
     rounding, L-BFGS's line search can fail on every restart while one
-    Newton step converges: measured on the 0.1% preset's tether (400 nodes),
-    2 of 20 solves at rounding-perturbed areas stopped at a scaled gradient
-    of 1.2e-7 and 1.3e-7 against 1e-7, and from the one such point examined
-    Newton converged in 1 iteration (benchmarks/stalls.py).  Returns
-    Newton's result when it ends nearer (a smaller scaled gradient),
-    L-BFGS's point otherwise; either with the counts and log of both.
+    Newton step converges.  Measured on the 0.1% preset's tether (400 nodes)
+    at 20 rounding-perturbed areas (``python benchmarks/stalls.py``): 2
+    solves stopped at a scaled gradient of 1.2e-7 and 1.3e-7 against 1e-7
+    before; with this, 20 of 20 converge, 2 of them by Newton (1 iteration
+    each).  Returns Newton's result when it ends nearer (a smaller scaled
+    gradient), L-BFGS's point otherwise; either with the counts and log of
+    both.
     """
     polish = newton(problem, m.x, gtol, max(1, maxiter - m.iterations),
                     log=(list(m.log.energy), list(m.log.scaled_gradient)),
@@ -276,6 +279,7 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
 
         # Converged already (a warm start at the answer)?
         objective(numpy.zeros_like(x))
+        start_energy = objective.last_energy
         if objective.last_grad is not None and (
             scaled_gradient(problem, x, objective.last_grad, diagonal) <= gtol
         ):
@@ -312,6 +316,11 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
         value, grad = objective.value_and_grad_at(x)
         sg = scaled_gradient(problem, x, grad)
         if sg <= gtol or nit >= maxiter or restarts >= max_restarts:
+            break
+        if precondition != "hessian" and start_energy is not None and not value < start_energy:
+            # No lower energy than at its start: a restart there would build the
+            # same change of variables and repeat the same line search (measured:
+            # four restarts of 23 evaluations each, each moving x by 1e-16).
             break
         restarts += 1
     return conclude(problem, x, value, grad, gtol, iterations=nit, evaluations=nfev, why=f"scipy: {message}",
