@@ -15,8 +15,9 @@ the linker bleb by default) and each node count N:
 * the pieces that could grow faster than N log N, each timed alone at the
   solution: the preconditioner build
   (:class:`energymin.solvers.precondition.Preconditioner`: the Gauss-Newton
-  estimate and its dense Cholesky up to ``MAX_DENSE`` unknowns, the diagonal
-  estimate above), the node redistribution (``grid.adapted`` and
+  estimate and its Cholesky factor, dense below ``STRUCTURED_FROM`` = 200
+  unknowns and from the structure, O(n), from there; until 2026-12-22 dense
+  up to ``MAX_DENSE`` and the diagonal estimate above), the node redistribution (``grid.adapted`` and
   ``grid.resample_angles``), the self-intersection test of every solve
   (``profile.self_intersections``) and the pinch-off test of every kinetics
   step (``profile.self_contact``), and the kinetics updates on N nodes
@@ -169,8 +170,7 @@ def exponents(rows):
     -------
     dict
         problem -> key -> {"all": a, "large": a_large}; also "iterations" and
-        "evaluations"; the preconditioner's "dense" (N <= MAX_DENSE, the
-        Cholesky kind only) fit.
+        "evaluations".
     """
     out = {}
     for problem in dict.fromkeys(r["problem"] for r in rows):
@@ -181,8 +181,6 @@ def exponents(rows):
         for key in [k for k, _ in TIMED] + ["iterations", "evaluations"]:
             y = numpy.array([r[key] for r in rs], float)
             fits[key] = {"all": fit_exponent(n, y), "large": fit_exponent(n[big], y[big]) if big.sum() >= 2 else float("nan")}
-        dense = [r for r in rs if r["precondition_kind"] == "gauss-newton"]
-        fits["precondition_s"]["dense"] = fit_exponent([r["nodes"] for r in dense], [r["precondition_s"] for r in dense])
         out[problem] = fits
     return out
 
@@ -207,10 +205,6 @@ def verdicts(rows, fits):
         vals = [v for v in vals if math.isfinite(v)]
         worst = max(vals) if vals else float("nan")
         out[key] = {"exponent": worst, "nlogn": ref, "faster": bool(math.isfinite(worst) and worst > ref + MARGIN)}
-    dense = [f["precondition_s"]["dense"] for f in fits.values() if math.isfinite(f["precondition_s"]["dense"])]
-    out["precondition_dense"] = {"exponent": max(dense) if dense else float("nan"), "nlogn": nlogn_exponent(
-        [n for n in n_all if n <= MAX_DENSE]), "faster": bool(dense and max(dense) > nlogn_exponent(
-            [n for n in n_all if n <= MAX_DENSE]) + MARGIN)}
     return out
 
 
@@ -229,12 +223,10 @@ def format_report(rows, fits, judged, head):
         out += [f"### {problem}", "", markdown_table(cols, cells)]
         fit_rows = [[t, fmt(f[k]["all"], ".2f"), fmt(f[k]["large"], ".2f")] for k, t in
                     [("iterations", "iterations"), ("evaluations", "evaluations")] + list(TIMED)]
-        fit_rows.append(["preconditioner build, dense Cholesky only (N <= %d)" % MAX_DENSE, fmt(f["precondition_s"]["dense"], ".2f"), "-"])
         out += [f"Fitted exponents (least squares of log against log), {problem}:", "",
                 markdown_table(["quantity", f"exponent, {rs[0]['nodes']}-{rs[-1]['nodes']} nodes",
                                 f"exponent, N >= {LARGE_N}"], fit_rows)]
     names = dict(TIMED)
-    names["precondition_dense"] = f"preconditioner build, dense Cholesky (N <= {MAX_DENSE})"
     vrows = [[names[k], fmt(v["exponent"], ".2f"), fmt(v["nlogn"], ".2f"), "**yes**" if v["faster"] else "no"]
              for k, v in judged.items()]
     out += ["### Faster than N log N?", "",
@@ -271,8 +263,7 @@ def plot(rows, fits, path):
     n = numpy.array([r["nodes"] for r in rs], float)
     piece_markers = "osD^v<>p"
     for j, key in enumerate(PIECES):
-        slope = (f"dense N^{fits[main][key]['dense']:.2f}, diagonal above {MAX_DENSE}" if key == "precondition_s"
-                 else f"N^{fits[main][key]['all']:.2f}")
+        slope = f"N^{fits[main][key]['all']:.2f}"
         ax_p.loglog(n, [1e3 * r[key] for r in rs], marker=piece_markers[j], color=f"C{j}",
                     label=f"{dict(TIMED)[key].replace(' (ms)', '')} ({slope})")
     y0 = max(1e3 * rs[0]["self_contact_s"], 1e-3)

@@ -59,11 +59,11 @@ def test_size_scaling_quick(tmp_path):
     rows = _table(text, "nodes")
     assert [r[0] for r in rows] == ["100", "200"] and all(r[1] == "yes" for r in rows)
     fits = _table(text, "quantity")
-    assert len(fits) == len(script.TIMED) + 3
+    assert len(fits) == len(script.TIMED) + 2  # and iterations, evaluations
     for row in fits:  # every exponent over 100-200 nodes is a finite number
         assert math.isfinite(float(row[1])), row
     verdict = _table(text, "piece")
-    assert len(verdict) == len(script.PIECES) + 1
+    assert len(verdict) == len(script.PIECES)
     assert all(math.isfinite(float(r[1])) and r[3] in ("no", "**yes**") for r in verdict)
     assert png.stat().st_size > 10_000
 
