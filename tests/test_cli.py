@@ -71,6 +71,27 @@ def test_nodes_override_and_plot(tmp_path):
     assert (out / "curvature.png").stat().st_size > 5000
 
 
+@pytest.mark.parametrize("where", [("kinetics",), ("energy",), ("scene", "force"), ("scene", "membrane")])
+def test_plot_names_a_summary_table_that_is_not_one(tmp_path, capsys, where):
+    """A summary.json whose table (or scene table) is a number, as the slow fuzz
+    test made it: ``energymin plot`` says which and exits 2 (it raised an
+    internal error on "kinetics" and the scene's tables), writing no figure."""
+    scene = write(tmp_path, SMALL_FORCE)
+    out = tmp_path / "out"
+    assert main(["run", str(scene), "-o", str(out), "--nodes", "40", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    table = summary
+    for key in where[:-1]:
+        table = table[key]
+    table[where[-1]] = 5e-324
+    (out / "summary.json").write_text(json.dumps(summary))
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "summary.json" in err and where[-1] in err and "internal error" not in err
+    assert not (out / "profile.png").exists()
+
+
 def test_check_prints_what_is_modelled(tmp_path, capsys):
     assert main(["check", str(EXAMPLES / "bleb" / "bleb.toml")]) == 0
     text = capsys.readouterr().out

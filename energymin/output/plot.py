@@ -151,9 +151,12 @@ def read_run_checked(outdir: str | os.PathLike) -> SavedRun:
     summary = _read_json_checked(outdir / SUMMARY_FILE)
     if not isinstance(summary, dict):
         raise PlotInputError(f"{outdir / SUMMARY_FILE}: expected a JSON object")
-    for key in ("scene", "events"):
+    for key in ("scene", "events", "kinetics", "energy"):
         if summary.get(key) is not None and not isinstance(summary[key], dict):
             raise PlotInputError(f"{outdir / SUMMARY_FILE}: {key!r} is not a JSON object")
+    for table, value in (summary.get("scene") or {}).items():
+        if table != "name" and value is not None and not isinstance(value, dict):
+            raise PlotInputError(f"{outdir / SUMMARY_FILE}: the scene's [{table}] is not a JSON object")
     path = outdir / PROFILE_FILE
     try:
         profile = read_profile(path)
