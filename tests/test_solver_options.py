@@ -322,24 +322,56 @@ def test_newton_counts_its_hessians_in_the_records(tmp_path):
 
 
 
-def test_newton_goes_on_where_lbfgs_stalls(monkeypatch):
-    """Where L-BFGS's line searches fail above gtol (status "stalled"), the
-    minimiser goes on with Newton from that point: here L-BFGS is made to stall
-    after a few iterations, and the result converges, says so, and counts and
-    logs the iterations of both."""
+@pytest.mark.parametrize("amplitude", [0.002, 0.02])
+def test_newton_goes_on_where_lbfgs_stalls_near_the_minimum(monkeypatch, amplitude):
+    """Where L-BFGS's line searches fail above gtol (status "stalled") within
+    POLISH_FROM of the minimum, the minimiser goes on with Newton from that
+    point: here L-BFGS is made to stall after three iterations, and the result
+    converges, says so, and counts and logs the iterations of both.  Farther
+    out (the larger perturbation) the stall is returned as it is."""
     from energymin.solvers import minimizer
+    from energymin.solvers.newton import POLISH_FROM
 
     eq = solve(tether(NODES))
-    x0 = eq.x + 0.02 * np.sin(0.37 * np.arange(eq.x.size))
+    x0 = eq.x + amplitude * np.sin(0.37 * np.arange(eq.x.size))
     real = minimizer._lbfgs
+    stalled = []
 
     def stalls(problem, x, gtol, maxiter, *args):
         m = real(problem, x, gtol, 3, *args)  # three iterations, then as if the line search failed
+        stalled.append(m.scaled_gradient)
         return minimizer.replace(m, status="stalled", converged=False)
 
     monkeypatch.setattr(minimizer, "_lbfgs", stalls)
     m = minimize(eq.problem, x0, gtol=1e-8)
+    if stalled[0] > POLISH_FROM:
+        assert amplitude == 0.02 and not m.converged and m.hessians == 0 and m.iterations == 3
+        return
+    assert amplitude == 0.002
     assert m.converged and m.scaled_gradient <= 1e-8
     assert "Newton after L-BFGS stalled" in m.message
     assert m.iterations > 3 and len(m.log.energy) == m.iterations
     assert np.all(np.diff(m.log.energy) <= 1e-9 * abs(m.log.energy[0]))
+
+
+def test_no_restart_from_a_run_that_did_not_lower_the_energy(monkeypatch):
+    """A run that ends at no lower energy than its start would be repeated
+    exactly by a restart (the same change of variables from the same point):
+    L-BFGS stops restarting there (and Newton finishes near the minimum)."""
+    from energymin.solvers import minimizer
+
+    eq = solve(tether(NODES))
+    x0 = eq.x + 1e-4 * np.sin(0.37 * np.arange(eq.x.size))
+    runs = []
+    real = minimizer._scipy_minimize
+
+    def stands_still(fun, y0, **kwargs):
+        runs.append(1)
+        res = real(fun, y0, **{**kwargs, "options": {**kwargs["options"], "maxiter": 1}})
+        res.x, res.nit, res.message = np.zeros_like(y0), 1, "ABNORMAL: (forced by the test)"
+        return res
+
+    monkeypatch.setattr(minimizer, "_scipy_minimize", stands_still)
+    m = minimizer._lbfgs(eq.problem, x0, 1e-10, 100, 10, 4, "gauss-newton")
+    assert len(runs) == 1 and m.restarts == 0 and m.status == "stalled"
+    np.testing.assert_array_equal(m.x, x0)

@@ -185,8 +185,8 @@ TABLES: dict = {
             KeySpec("history", "int", interval(3, 200), "", "L-BFGS memory"),
             KeySpec(
                 "method", "str", one_of("lbfgs", "trust-krylov", "newton", "lbfgs-newton"), "",
-                "minimiser: L-BFGS-B, trust-region Newton-Krylov, Newton with the structured exact Hessian, or L-BFGS"
-                " then a Newton polish",
+                "minimiser: L-BFGS-B (Newton finishes where its line searches stall near the minimum), trust-region"
+                " Newton-Krylov, Newton with the structured exact Hessian, or L-BFGS then a Newton polish",
             ),
             KeySpec(
                 "precondition", "str", one_of("gauss-newton", "hessian", "diagonal"), "",

@@ -44,7 +44,10 @@ from the sparse KKT system (:mod:`energymin.solvers.kkt_newton`).
 Newton needs 4 to 70 iterations over a solve's stages and loops, and (its
 factor reused while it serves) fewer Hessians; it wins at 100 nodes (the
 tether 6 times, the bleb 1.5 times) and at the tight tolerance 1e-8, which
-L-BFGS does not reach on the 100-node tether; the Hessian preconditioner
+L-BFGS alone did not reach on the 100-node tether (its line searches
+stalled above it; from 2026-12-22 Newton finishes such a stall,
+:func:`_polished`, and the default then takes a few Hessians: 6 there,
+406 iterations, the review of that change); the Hessian preconditioner
 wins on the tether at 400 and 800 nodes (2 to 3 times).  Both lose 1.2 to
 5 times on the other bench problems at 400 nodes and more, so L-BFGS stays
 the default
@@ -148,7 +151,9 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         Gauss-Newton falls back to diagonal where it is unavailable, the
         Hessian to Gauss-Newton.
     method : {"lbfgs", "trust-krylov", "newton", "lbfgs-newton"}
-        L-BFGS-B; the trust-region Newton-Krylov method with autograd
+        L-BFGS-B (where its line searches stall above ``gtol`` but within
+        :data:`~energymin.solvers.newton.POLISH_FROM`, Newton goes on from
+        there: :func:`_polished`); the trust-region Newton-Krylov method with autograd
         Hessian-vector products (``history`` and ``max_restarts`` then
         unused); modified Newton with the structured exact Hessian
         (:func:`energymin.solvers.newton.newton`); or L-BFGS to a scaled
@@ -214,26 +219,29 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
 
 
 def _polished(problem, m, gtol, maxiter, memory):
-    """Newton from where L-BFGS stalled (its line searches failed above gtol).
+    """Newton from where L-BFGS stalled near the minimum (its line searches
+    failed above gtol but within :data:`~energymin.solvers.newton.POLISH_FROM`).
 
     Near a minimum, where the energy changes by little more than its
     rounding, L-BFGS's line search can fail on every restart while one
     Newton step converges.  Measured on the 0.1% preset's tether (400 nodes)
     at 20 rounding-perturbed areas (``python benchmarks/stalls.py``): 2
     solves stopped at a scaled gradient of 1.2e-7 and 1.3e-7 against 1e-7
-    before; with this, 20 of 20 converge, 2 of them by Newton (1 iteration
-    each).  Returns Newton's result when it ends nearer (a smaller scaled
-    gradient), L-BFGS's point otherwise; either with the counts and log of
-    both.
+    before; with this, 20 of 20 converge.  Farther out a stall is left to
+    the caller (a stage's next loop, the budget).  Newton's end point is
+    kept when it is nearer (a smaller scaled gradient) or lower, with the
+    counts and log of both; otherwise L-BFGS's result, with Newton's
+    evaluations and Hessians added.
     """
+    if m.scaled_gradient > max(gtol, POLISH_FROM):
+        return m
     polish = newton(problem, m.x, gtol, max(1, maxiter - m.iterations),
                     log=(list(m.log.energy), list(m.log.scaled_gradient)),
                     counts=(m.iterations, m.evaluations), memory=memory)
-    if polish.scaled_gradient < m.scaled_gradient:
+    if polish.scaled_gradient < m.scaled_gradient or polish.energy < m.energy:
         return replace(polish, restarts=m.restarts, hessians=m.hessians + polish.hessians,
                        message=f"{polish.message} (Newton after L-BFGS stalled: {m.message})")
-    return replace(m, iterations=polish.iterations, evaluations=polish.evaluations,
-                   hessians=m.hessians + polish.hessians, log=polish.log,
+    return replace(m, evaluations=polish.evaluations, hessians=m.hessians + polish.hessians,
                    message=f"{m.message} (and Newton from there: {polish.message})")
 
 
