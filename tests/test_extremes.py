@@ -113,9 +113,10 @@ def test_linkers_hold_what_the_bare_membrane_cannot(fast):
 def test_neck_finer_than_the_nodes_keeps_an_admissible_result():
     """A 3 nm neck on a stiff, tense membrane (C = 0.032 1/nm; the fast case
     C = 0.03 converges since the coat edge has its share of the nodes):
-    refining would pass the neck through the axis (from 41 to 50 nodes, or,
-    with another rounding of the path, from 50 to 100); the solve keeps the
-    last stage's result."""
+    refining would pass the neck through the axis (from 41 to 50 nodes at
+    1c4c5f2; from 2026-12-22, with another rounding of the path, from the
+    third stage's 100 nodes to the adapted 100); the solve keeps the last
+    stage's result."""
     case = extremes.Case("coat C=0.032 kappa=150kBT lambda=0.1", "coat",
                          {"membrane": {"kappa_kBT": 150.0, "tension": 0.1},
                           "curvature": {"value": 0.032, "area": extremes.COAT_AREA}})

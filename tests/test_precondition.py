@@ -122,6 +122,22 @@ def test_gauss_newton_on_solved_shapes(name):
 
 # --- The O(n) factor of the Gauss-Newton estimate (energymin.solvers.gauss_newton_factor) ---
 
+#: Nodes of the shapes below: 239 unknowns, past precondition.FACTOR_FROM,
+#: so that the Preconditioner takes the structured factor.
+FACTOR_NODES = 240
+
+
+@functools.lru_cache(maxsize=None)
+def solved_large(name):
+    d = dict(SOLVED[name], mesh={"nodes": FACTOR_NODES})
+    return solve(scene_from_dict(d))
+
+
+def _structured(prob, x):
+    pre = precondition.Preconditioner(prob, x)
+    assert pre.kind == "gauss-newton" and pre._factor is not None  # not the dense route
+    return pre
+
 def _factor_matrix(pre):
     """S of x = x0 + S y, (n, size), column by column."""
     return np.column_stack([pre.to_x(e) - pre.x0 for e in np.eye(pre.x0.size)])
@@ -133,10 +149,9 @@ def test_the_factor_is_a_square_root_of_the_inverse_estimate(name):
     map is S's transpose: on a bud (tridiagonal bending only), a linker-confined
     force (weights on every height) and a tether (vertical segments, whose
     l cos psi vanish, and the pole's weight)."""
-    eq = solved(name)
+    eq = solved_large(name)
     prob, x = eq.problem, np.asarray(eq.x, float)
-    pre = precondition.Preconditioner(prob, x)
-    assert pre.kind == "gauss-newton"
+    pre = _structured(prob, x)
     M = precondition.gauss_newton(prob, x) / prob.kappa
     M = M + 1e-10 * np.diag(np.diag(M))
     S = _factor_matrix(pre)
@@ -149,9 +164,9 @@ def test_the_factor_is_a_square_root_of_the_inverse_estimate(name):
 def test_the_factor_is_the_dense_cholesky_factor(name):
     """L^-1 g and L^-T y of the structured recursion are the dense Cholesky
     factor's (scipy.linalg.cholesky of the same regularised M), to rounding."""
-    eq = solved(name)
+    eq = solved_large(name)
     prob, x = eq.problem, np.asarray(eq.x, float)
-    pre = precondition.Preconditioner(prob, x)
+    pre = _structured(prob, x)
     M = precondition.gauss_newton(prob, x) / prob.kappa
     L = cholesky(M + 1e-10 * np.diag(np.diag(M)), lower=True)
     g = np.random.default_rng(1).normal(size=x.size)
@@ -160,8 +175,9 @@ def test_the_factor_is_the_dense_cholesky_factor(name):
 
 
 def test_the_factor_holds_where_segments_are_vertical_and_weights_vanish():
-    """A tether's tube (cos psi = 0 to 1e-6) with linker weights zero on half
-    the nodes: D and W singular, M positive definite, and S S^T = M^-1 still."""
+    """Vertical segments (l cos psi = 0, a tether's tube) and near-vertical ones,
+    with node weights zero on half the nodes: M positive definite, and the
+    structured factor still gives S S^T = M^-1 and M^-1 g."""
     from energymin.physics.terms import GaussNewton
     from energymin.solvers.gauss_newton_factor import GaussNewtonFactor
     rng = np.random.default_rng(3)
@@ -208,8 +224,9 @@ def test_lbfgs_takes_the_dense_factors_path(name, amplitude):
         def transpose(self, g):
             return solve_triangular(self.L, g, lower=True)
 
-    eq = solved(name)
-    x0 = eq.x + amplitude * np.sin(0.37 * np.arange(eq.x.size))  # 12 and 17 iterations
+    eq = solved_large(name)
+    x0 = eq.x + amplitude * np.sin(0.37 * np.arange(eq.x.size))
+    _structured(eq.problem, x0)
     runs = {}
     for label, make in (("banded", precondition.gauss_newton_factor), ("dense", Dense)):
         original = precondition.gauss_newton_factor
@@ -220,7 +237,7 @@ def test_lbfgs_takes_the_dense_factors_path(name, amplitude):
             precondition.gauss_newton_factor = original
     banded, dense = runs["banded"], runs["dense"]
     assert banded.converged and dense.converged
-    assert abs(banded.iterations - dense.iterations) <= 1 and dense.iterations >= 10
+    assert abs(banded.iterations - dense.iterations) <= 1 and dense.iterations >= 10, (banded.iterations, dense.iterations)
     k = min(banded.iterations, dense.iterations) - 1
     assert np.allclose(banded.log.energy[:k], dense.log.energy[:k], rtol=1e-11, atol=0)
 

@@ -23,11 +23,12 @@ s_k = u_k sigma_k + b_k-1 p_k-1 (the sum of L[k, m] p_m over m < k),
 
 the arithmetic of the dense Cholesky factorisation, grouped by the
 structure, in O(n) (a loop over the nodes: 0.14 ms at 200 nodes, 0.8 ms at
-1200, 3 ms at 5000).  L is the dense factor's L to rounding (tests/test_precondition.py), so the
-minimiser takes the iterates it took with the dense factorisation, which
-served up to 2026-12-22 (O(n^3), and only up to ``MAX_DENSE`` unknowns,
-beyond which the diagonal estimate took the tether from 187 L-BFGS
-iterations at 800 nodes to 3017 at 1600), until rounding parts them.
+1200, 3 ms at 5000).  L is the dense factor's L to rounding
+(tests/test_precondition.py), so the minimiser takes the iterates it took
+with the dense factorisation until rounding parts them.  That served up to
+2026-12-22 (O(n^3), and only up to ``MAX_DENSE`` unknowns, beyond which
+the diagonal estimate took the bench tether from 187 L-BFGS iterations at
+800 nodes to 3017 at 1600: ``benchmarks/size_scaling.py`` at 32a99da).
 
 The products the minimiser needs, L^-1 g and L^-T y, are solves with the
 lower triangular banded matrix E of the forward substitution written with

@@ -59,8 +59,9 @@ SCHEMES = ("central", "forward", "structured")
 STRUCTURED_FROM = 200
 
 #: Largest number of unknowns for a dense Hessian or its factorisation
-#: (O(n^2) memory, O(n^3) work); beyond it the preconditioner uses the
-#: diagonal estimate (re-exported as :data:`energymin.solvers.precondition.MAX_DENSE`).
+#: (O(n^2) memory, O(n^3) work); beyond it Newton takes its step from the
+#: sparse KKT system and the Hessian preconditioner gives way to the
+#: Gauss-Newton one (re-exported as :data:`energymin.solvers.precondition.MAX_DENSE`).
 MAX_DENSE = 1200
 
 #: Central-difference step in the segment angles, rad.  The error of a

@@ -15,17 +15,22 @@ the segment lengths held fixed; the problem hands them over
 (:meth:`~energymin.solvers.problem.Problem.gauss_newton`).  Their sum M
 (a tridiagonal matrix plus weights on the node heights) is factorised,
 M = L L^T, and the minimiser works in y with x = x0 + L^-T y, where the
-Hessian is close to the identity.  Below ``STRUCTURED_FROM`` = 200 unknowns
+Hessian is close to the identity.  Below :data:`FACTOR_FROM` = 200 unknowns
 M is formed and factorised densely; from there its Cholesky factor comes
 from the structure in O(n)
 (:class:`~energymin.solvers.gauss_newton_factor.GaussNewtonFactor`), at any
 size.  (Until 2026-12-22 the dense factorisation, O(n^3), served up to
 ``MAX_DENSE`` unknowns and the diagonal estimate beyond, which took the
-tether from 187 iterations at 800 nodes to 3017 at 1600; docs/performance.md,
-"Cost against size".  The dense route is kept below 200 unknowns, where it
-costs as little: under the structured factor the extremes suite's coat of
-several minima, C = 0.03 1/nm at 100 nodes, took another path, whose
-resampled profile crossed the axis.)  Where no term has an estimate, or the
+bench tether from 187 iterations at 800 nodes to 3017 at 1600:
+``python benchmarks/size_scaling.py`` at 32a99da.  The dense route is kept
+below 200 unknowns, where it costs as little: under the structured factor
+the extremes suite's coat of several minima, C = 0.03 1/nm at 100 nodes,
+took another path, whose resampled profile crossed the axis.  The dense M
+is summed from the terms' structured estimates, which rounds differently
+from the per-term matrices summed before, so paths that sit at the
+rounding floor moved below 200 unknowns as well: the extremes suite's
+20-node tether stalled at a scaled gradient of 2.7e-6 against 1e-6 under
+L-BFGS alone, and Newton finishes it, :func:`energymin.solvers.minimizer._polished`.)  Where no term has an estimate, or the
 factorisation fails, the Hessian diagonal estimate
 (:meth:`~energymin.solvers.problem.Problem.hessian_diagonal`) is used
 instead.
@@ -46,9 +51,15 @@ from scipy.linalg import cho_factor, solve_triangular
 # MAX_DENSE: the largest number of unknowns for a dense Hessian or
 # factorisation (O(n^3)); beyond it the Hessian preconditioner uses Gauss-Newton.
 from energymin.solvers.gauss_newton_factor import GaussNewtonFactor
-from energymin.solvers.hessian import MAX_DENSE, STRUCTURED_FROM, minimiser_hessian, modified_cholesky
+from energymin.solvers.hessian import MAX_DENSE, minimiser_hessian, modified_cholesky
 
-__all__ = ["gauss_newton", "gauss_newton_factor", "Preconditioner", "MAX_DENSE"]
+__all__ = ["gauss_newton", "gauss_newton_factor", "Preconditioner", "MAX_DENSE", "FACTOR_FROM"]
+
+#: From this many unknowns the Gauss-Newton estimate's Cholesky factor comes
+#: from its structure in O(n) (:class:`GaussNewtonFactor`); below, the dense
+#: factorisation (0.5 ms at 100 unknowns, 2.6 ms at 200; the structured one
+#: 0.45 ms at 200, 3.9 ms at 5000, linearisation included).
+FACTOR_FROM = 200
 
 
 def gauss_newton(problem, x):
@@ -113,7 +124,7 @@ class Preconditioner:
     """The change of variables x = x0 + S y used inside the minimiser.
 
     ``S = L^-T`` from the Cholesky factor L of the Gauss-Newton estimate
-    (scaled by the energy scale; dense below ``STRUCTURED_FROM`` unknowns,
+    (scaled by the energy scale; dense below :data:`FACTOR_FROM` unknowns,
     :class:`GaussNewtonFactor` from there) or of the modified Hessian, or a
     diagonal S from the Hessian diagonal estimate.
 
@@ -155,7 +166,7 @@ class Preconditioner:
                 self._chol = L / numpy.sqrt(problem.kappa)  # of the Hessian of E / kappa
                 self.kind = "hessian"
         if kind in ("gauss-newton", "hessian") and self._chol is None:
-            if self.x0.size < STRUCTURED_FROM:
+            if self.x0.size < FACTOR_FROM:
                 self._chol = _dense_gauss_newton(problem, self.x0)
             else:
                 self._factor = gauss_newton_factor(problem, self.x0)
