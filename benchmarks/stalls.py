@@ -8,7 +8,8 @@ rounding of every path.  Prints one row per solve (converged, iterations,
 the scaled gradient reached, the minimiser's last words) and the count of
 converged solves.  Where L-BFGS's line searches fail just above gtol the
 minimiser goes on with Newton (energymin.solvers.minimizer._polished); the
-rows show how often that happened and whether it converged.
+rows show how often that happened (a solve that took a Hessian: the
+default preconditioner takes none otherwise) and whether it converged.
 """
 
 import argparse
@@ -25,14 +26,14 @@ def main(argv=None):
     ap.add_argument("--accuracy", type=float, default=0.001)
     args = ap.parse_args(argv)
     base = accuracy.apply(PROBLEMS[args.problem].scene(200), args.accuracy)
-    print("| k | converged | iterations | scaled gradient | Newton after L-BFGS stalled |")
+    print("| k | converged | iterations | scaled gradient | Hessians (Newton after L-BFGS stalled) |")
     print("|---|---|---|---|---|")
     converged = 0
     for k in range(args.count):
         eq = solve(with_changes(base, {"membrane.area": base.membrane.area * (1 + k * 1e-12)}))
         converged += bool(eq.converged)
         print(f"| {k} | {eq.converged} | {eq.iterations} | {eq.scaled_gradient:.3g} | "
-              f"{'yes' if 'Newton after L-BFGS stalled' in eq.message else 'no'} |", flush=True)
+              f"{eq.hessians} |", flush=True)
     print(f"\n{converged} of {args.count} converged")
 
 

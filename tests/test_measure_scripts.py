@@ -152,3 +152,27 @@ def test_extremes_settings_reads_the_extremes_reports(tmp_path, capsys):
     assert "Rows whose status differs (0" in out and "pole heights more than 0.0001 apart (0)" in out
     (grid,) = _table(out, "case")[-1:]
     assert grid[0] == case.name and grid[2].startswith("converged") and grid[3].startswith("converged")
+
+
+def test_stalls_counts_converged_solves(capsys):
+    """benchmarks/stalls.py: one row per perturbed solve and the count of those
+    that converged (the 1% bud: every solve converges, no Hessian taken)."""
+    script = load_script(BENCHMARKS / "stalls.py", "stalls")
+    script.main(["--count", "2", "--problem", "bud", "--accuracy", "0.01"])
+    out = capsys.readouterr().out
+    rows = _table(out, "k")
+    assert [r[0] for r in rows] == ["0", "1"] and all(r[1] == "True" for r in rows)
+    assert "2 of 2 converged" in out
+
+
+def test_gauss_newton_radius_conditions_the_tether(capsys):
+    """benchmarks/gauss_newton_radius.py: with d H / d r the tether's
+    preconditioned Hessian is far better conditioned than with the package's
+    estimate (measured 155 against 1.27e4 at 100 nodes; here 40 nodes)."""
+    script = load_script(BENCHMARKS / "gauss_newton_radius.py", "gauss_newton_radius")
+    script.main(["--problems", "tether", "--nodes", "40", "--accuracy", "0.01"])
+    out = capsys.readouterr().out
+    cond = {r[2]: float(r[4]) for r in _table(out, "problem") if len(r) == 5}
+    assert cond["with d H / d r"] < cond["package"] / 5
+    solves = [r for r in _table(out.split("\n\n", 1)[1], "problem")]
+    assert [r[2] for r in solves] == ["package", "with d H / d r"] and all(r[3] == "True" for r in solves)
