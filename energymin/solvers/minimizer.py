@@ -229,9 +229,11 @@ def _polished(problem, m, gtol, maxiter, memory):
     solves stopped at a scaled gradient of 1.2e-7 and 1.3e-7 against 1e-7
     before; with this, 20 of 20 converge.  Farther out a stall is left to
     the caller (a stage's next loop, the budget).  Newton's end point is
-    kept when it is nearer (a smaller scaled gradient) or lower, with the
-    counts and log of both; otherwise L-BFGS's result, with Newton's
-    evaluations and Hessians added.
+    kept when it is nearer (a smaller scaled gradient) or lower (the better
+    minimum, even at a larger gradient), with the counts and log of both;
+    otherwise L-BFGS's result with its own iterations and log, and Newton's
+    evaluations and Hessians added (Newton's discarded steps are not
+    charged to ``maxiter``).
     """
     if m.scaled_gradient > max(gtol, POLISH_FROM):
         return m
@@ -287,7 +289,7 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
 
         # Converged already (a warm start at the answer)?
         objective(numpy.zeros_like(x))
-        start_energy = objective.last_energy
+        start = (x, None if objective.last_value is None else objective.last_value * objective.energy_scale)
         if objective.last_grad is not None and (
             scaled_gradient(problem, x, objective.last_grad, diagonal) <= gtol
         ):
@@ -325,10 +327,13 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
         sg = scaled_gradient(problem, x, grad)
         if sg <= gtol or nit >= maxiter or restarts >= max_restarts:
             break
-        if precondition != "hessian" and start_energy is not None and not value < start_energy:
-            # No lower energy than at its start: a restart there would build the
-            # same change of variables and repeat the same line search (measured:
-            # four restarts of 23 evaluations each, each moving x by 1e-16).
+        if (precondition != "hessian" and start[1] is not None and not value < start[1]
+                and numpy.max(numpy.abs(x - start[0])) <= 1e-12 * max(numpy.max(numpy.abs(x)), 1e-300)):
+            # Back where it began (no lower energy, no move beyond rounding): a
+            # restart there would build the same change of variables and repeat
+            # the same line search (measured: four restarts of 23 evaluations
+            # each, each moving x by 1e-16).  The energies compared are both
+            # E / kappa * kappa, as value_and_grad_at returns them.
             break
         restarts += 1
     return conclude(problem, x, value, grad, gtol, iterations=nit, evaluations=nfev, why=f"scipy: {message}",
