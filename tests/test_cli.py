@@ -92,6 +92,28 @@ def test_plot_names_a_summary_table_that_is_not_one(tmp_path, capsys, where):
     assert not (out / "profile.png").exists()
 
 
+@pytest.mark.parametrize("where", [("kinetics",), ("scene", "curvature")])
+def test_plot_names_a_kinetics_summary_table_that_is_not_one(tmp_path, capsys, where):
+    """The fuzz test's own case: a kinetics run's summary.json with "kinetics" or
+    the scene's [curvature] made a number (an AttributeError before)."""
+    text = (EXAMPLES / "wt_bud" / "wt_bud.toml").read_text()
+    text = text.replace("nodes = 100", "nodes = 40").replace("duration = 960.0", "duration = 40.0")
+    scene = write(tmp_path, text)
+    out = tmp_path / "kin"
+    assert main(["run", str(scene), "-o", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert "kinetics" in summary and "curvature" in summary["scene"]
+    table = summary
+    for key in where[:-1]:
+        table = table[key]
+    table[where[-1]] = 5e-324
+    (out / "summary.json").write_text(json.dumps(summary))
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "summary.json" in err and where[-1] in err and "internal error" not in err
+
+
 def test_check_prints_what_is_modelled(tmp_path, capsys):
     assert main(["check", str(EXAMPLES / "bleb" / "bleb.toml")]) == 0
     text = capsys.readouterr().out

@@ -162,6 +162,7 @@ def test_stalls_counts_converged_solves(capsys):
     out = capsys.readouterr().out
     rows = _table(out, "k")
     assert [r[0] for r in rows] == ["0", "1"] and all(r[1] == "True" for r in rows)
+    assert all(r[4] == "0" for r in rows)  # no Newton finish: the bud's L-BFGS does not stall
     assert "2 of 2 converged" in out
 
 

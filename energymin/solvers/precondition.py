@@ -57,8 +57,8 @@ __all__ = ["gauss_newton", "gauss_newton_factor", "Preconditioner", "MAX_DENSE",
 
 #: From this many unknowns the Gauss-Newton estimate's Cholesky factor comes
 #: from its structure in O(n) (:class:`GaussNewtonFactor`); below, the dense
-#: factorisation (0.5 ms at 100 unknowns, 2.6 ms at 200; the structured one
-#: 0.45 ms at 200, 3.9 ms at 5000, linearisation included).
+#: factorisation, which costs about as little there (the builds of both, per
+#: node count: docs/performance.md, "Cost against size").
 FACTOR_FROM = 200
 
 
