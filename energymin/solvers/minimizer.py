@@ -17,7 +17,9 @@ force and a tether.  Here:
   is below ``gtol``: that, and only that, is *converged*
   (:mod:`energymin.solvers.stopping`);
 * a line-search failure above the tolerance is retried from the point
-  reached with a fresh history (and a fresh preconditioner), a few times.
+  reached with a fresh history (and a fresh preconditioner), a few times,
+  while the runs lower the energy; where L-BFGS stalls so (status
+  ``"stalled"``), Newton goes on from its point (:func:`_polished`).
 
 The result is a :class:`~energymin.solvers.result.Minimum`: the point, the
 status and message of the stop, the counts and the iteration log.
@@ -42,7 +44,10 @@ from the sparse KKT system (:mod:`energymin.solvers.kkt_newton`).
 Newton needs 4 to 70 iterations over a solve's stages and loops, and (its
 factor reused while it serves) fewer Hessians; it wins at 100 nodes (the
 tether 6 times, the bleb 1.5 times) and at the tight tolerance 1e-8, which
-L-BFGS does not reach on the 100-node tether; the Hessian preconditioner
+L-BFGS alone did not reach on the 100-node tether (its line searches
+stalled above it; from 2026-12-22 Newton finishes such a stall,
+:func:`_polished`, and the default then takes a few Hessians: 6 there,
+406 iterations, the review of that change); the Hessian preconditioner
 wins on the tether at 400 and 800 nodes (2 to 3 times).  Both lose 1.2 to
 5 times on the other bench problems at 400 nodes and more, so L-BFGS stays
 the default
@@ -146,7 +151,9 @@ def minimize(problem, x0, gtol=1e-6, maxiter=20000, history=40, max_restarts=4,
         Gauss-Newton falls back to diagonal where it is unavailable, the
         Hessian to Gauss-Newton.
     method : {"lbfgs", "trust-krylov", "newton", "lbfgs-newton"}
-        L-BFGS-B; the trust-region Newton-Krylov method with autograd
+        L-BFGS-B (where its line searches stall above ``gtol`` but within
+        :data:`~energymin.solvers.newton.POLISH_FROM`, Newton goes on from
+        there: :func:`_polished`); the trust-region Newton-Krylov method with autograd
         Hessian-vector products (``history`` and ``max_restarts`` then
         unused); modified Newton with the structured exact Hessian
         (:func:`energymin.solvers.newton.newton`); or L-BFGS to a scaled
@@ -185,7 +192,8 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
         raise ValueError(f"unknown precondition {precondition!r}; known: {', '.join(PRECONDITIONERS)}")
     x0 = numpy.asarray(x0, float)
     if method == "lbfgs" or not problem.admissible(x0):
-        return _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+        m = _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory)
+        return _polished(problem, m, gtol, maxiter, memory) if m.status == "stalled" else m
     if method == "newton":
         m = newton(problem, x0, gtol, maxiter, memory=memory)
     else:
@@ -208,6 +216,35 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
     return replace(rest, iterations=m.iterations + rest.iterations, evaluations=m.evaluations + rest.evaluations,
                    hessians=m.hessians + rest.hessians, restarts=m.restarts + rest.restarts, log=log,
                    message=f"{rest.message} (L-BFGS after {method} stalled: {m.message})")
+
+
+def _polished(problem, m, gtol, maxiter, memory):
+    """Newton from where L-BFGS stalled near the minimum (its line searches
+    failed above gtol but within :data:`~energymin.solvers.newton.POLISH_FROM`).
+
+    Near a minimum, where the energy changes by little more than its
+    rounding, L-BFGS's line search can fail on every restart while one
+    Newton step converges.  Measured on the 0.1% preset's tether (400 nodes)
+    at 20 rounding-perturbed areas (``python benchmarks/stalls.py``): 2
+    solves stopped at a scaled gradient of 1.2e-7 and 1.3e-7 against 1e-7
+    before; with this, 20 of 20 converge.  Farther out a stall is left to
+    the caller (a stage's next loop, the budget).  Newton's end point is
+    kept when it is nearer (a smaller scaled gradient) or lower (the better
+    minimum, even at a larger gradient), with the counts and log of both;
+    otherwise L-BFGS's result with its own iterations and log, and Newton's
+    evaluations and Hessians added (Newton's discarded steps are not
+    charged to ``maxiter``).
+    """
+    if m.scaled_gradient > max(gtol, POLISH_FROM):
+        return m
+    polish = newton(problem, m.x, gtol, max(1, maxiter - m.iterations),
+                    log=(list(m.log.energy), list(m.log.scaled_gradient)),
+                    counts=(m.iterations, m.evaluations), memory=memory)
+    if polish.scaled_gradient < m.scaled_gradient or polish.energy < m.energy:
+        return replace(polish, restarts=m.restarts, hessians=m.hessians + polish.hessians,
+                       message=f"{polish.message} (Newton after L-BFGS stalled: {m.message})")
+    return replace(m, evaluations=polish.evaluations, hessians=m.hessians + polish.hessians,
+                   message=f"{m.message} (and Newton from there: {polish.message})")
 
 
 def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory=None):
@@ -252,6 +289,7 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
 
         # Converged already (a warm start at the answer)?
         objective(numpy.zeros_like(x))
+        start = (x, None if objective.last_value is None else objective.last_value * objective.energy_scale)
         if objective.last_grad is not None and (
             scaled_gradient(problem, x, objective.last_grad, diagonal) <= gtol
         ):
@@ -288,6 +326,14 @@ def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memo
         value, grad = objective.value_and_grad_at(x)
         sg = scaled_gradient(problem, x, grad)
         if sg <= gtol or nit >= maxiter or restarts >= max_restarts:
+            break
+        if (precondition != "hessian" and start[1] is not None and not value < start[1]
+                and numpy.max(numpy.abs(x - start[0])) <= 1e-12 * max(numpy.max(numpy.abs(x)), 1e-300)):
+            # Back where it began (no lower energy, no move beyond rounding): a
+            # restart there would build the same change of variables and repeat
+            # the same line search (measured: four restarts of 23 evaluations
+            # each, each moving x by 1e-16).  The energies compared are both
+            # E / kappa * kappa, as value_and_grad_at returns them.
             break
         restarts += 1
     return conclude(problem, x, value, grad, gtol, iterations=nit, evaluations=nfev, why=f"scipy: {message}",
