@@ -71,6 +71,20 @@ def test_nodes_override_and_plot(tmp_path):
     assert (out / "curvature.png").stat().st_size > 5000
 
 
+def _plot_with_a_number_for(out, where, capsys):
+    """Make the summary.json table at ``where`` (a key path) a number, then plot:
+    (exit code, stderr)."""
+    summary = json.loads((out / "summary.json").read_text())
+    table = summary
+    for key in where[:-1]:
+        table = table[key]
+    table[where[-1]] = 5e-324
+    (out / "summary.json").write_text(json.dumps(summary))
+    capsys.readouterr()
+    code = main(["plot", str(out)])
+    return code, capsys.readouterr().err
+
+
 @pytest.mark.parametrize("where", [("kinetics",), ("energy",), ("scene", "force"), ("scene", "membrane")])
 def test_plot_names_a_summary_table_that_is_not_one(tmp_path, capsys, where):
     """A summary.json whose table (or scene table) is a number, as the slow fuzz
@@ -79,15 +93,8 @@ def test_plot_names_a_summary_table_that_is_not_one(tmp_path, capsys, where):
     scene = write(tmp_path, SMALL_FORCE)
     out = tmp_path / "out"
     assert main(["run", str(scene), "-o", str(out), "--nodes", "40", "--quiet"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
-    table = summary
-    for key in where[:-1]:
-        table = table[key]
-    table[where[-1]] = 5e-324
-    (out / "summary.json").write_text(json.dumps(summary))
-    capsys.readouterr()
-    assert main(["plot", str(out)]) == 2
-    err = capsys.readouterr().err
+    code, err = _plot_with_a_number_for(out, where, capsys)
+    assert code == 2
     assert "summary.json" in err and where[-1] in err and "internal error" not in err
     assert not (out / "profile.png").exists()
 
@@ -103,14 +110,8 @@ def test_plot_names_a_kinetics_summary_table_that_is_not_one(tmp_path, capsys, w
     assert main(["run", str(scene), "-o", str(out), "--quiet"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert "kinetics" in summary and "curvature" in summary["scene"]
-    table = summary
-    for key in where[:-1]:
-        table = table[key]
-    table[where[-1]] = 5e-324
-    (out / "summary.json").write_text(json.dumps(summary))
-    capsys.readouterr()
-    assert main(["plot", str(out)]) == 2
-    err = capsys.readouterr().err
+    code, err = _plot_with_a_number_for(out, where, capsys)
+    assert code == 2
     assert "summary.json" in err and where[-1] in err and "internal error" not in err
 
 

@@ -50,7 +50,7 @@ from scipy.linalg import cho_factor, solve_triangular
 
 # MAX_DENSE: the largest number of unknowns for a dense Hessian or
 # factorisation (O(n^3)); beyond it the Hessian preconditioner uses Gauss-Newton.
-from energymin.solvers.gauss_newton_factor import GaussNewtonFactor
+from energymin.solvers.gauss_newton_factor import REGULARISATION, GaussNewtonFactor
 from energymin.solvers.hessian import MAX_DENSE, minimiser_hessian, modified_cholesky
 
 __all__ = ["gauss_newton", "gauss_newton_factor", "Preconditioner", "MAX_DENSE", "FACTOR_FROM"]
@@ -99,10 +99,8 @@ def gauss_newton_factor(problem, x):
     if found is None:
         return None
     estimate, lin = found
-    scale = 1.0 / problem.kappa
-    scaled = type(estimate)(*(None if part is None else part * scale for part in estimate))
     try:
-        return GaussNewtonFactor(scaled, lin.slope)
+        return GaussNewtonFactor(estimate.scaled(1.0 / problem.kappa), lin.slope)
     except numpy.linalg.LinAlgError:  # not positive definite
         return None
 
@@ -113,7 +111,7 @@ def _dense_gauss_newton(problem, x):
     if M is None:
         return None
     M = M / problem.kappa
-    M = M + 1e-10 * numpy.diag(numpy.maximum(numpy.diag(M), 1e-300))
+    M = M + REGULARISATION * numpy.diag(numpy.maximum(numpy.diag(M), 1e-300))
     try:
         return cho_factor(M, lower=True, check_finite=False)[0]
     except numpy.linalg.LinAlgError:

@@ -46,6 +46,10 @@ class GaussNewton(NamedTuple):
     def __add__(self, other):
         return GaussNewton(*(_add(a, b) for a, b in zip(self, other)))
 
+    def scaled(self, factor):
+        """The estimate times ``factor`` (a float)."""
+        return GaussNewton(*(None if part is None else part * factor for part in self))
+
     def dense(self, lin):
         """The (n, n) matrix, from a :class:`~energymin.solvers.linearisation.Linearisation`
         (O(n^2): for checks and small problems)."""
