@@ -4,10 +4,13 @@ Every height is a sum over the segments outside it,
 z_i = -sum_{j >= i} l_j sin psi_j, and the mean curvature of a node depends
 on the two segments beside it.  With the segment lengths held fixed these
 give d z / d psi (upper triangular, every entry of column j equal to
--l_j cos psi_j) and d H / d psi (bidiagonal): the first derivatives the
+-l_j cos psi_j) and d H / d psi (bidiagonal, with the radii held fixed as
+well: the r in c2 = sin(psibar) / r reads every segment inside the node,
+and it is left out; benchmarks/gauss_newton_radius.py measures what that
+costs a tether): the first derivatives the
 terms' Gauss-Newton Hessian estimates are built from
 (:attr:`energymin.physics.terms.Term.hessian_estimate`,
-:meth:`energymin.solvers.problem.Problem.hessian_estimates`).  Both are
+:meth:`energymin.solvers.problem.Problem.gauss_newton`).  Both are
 kept in O(n) form (``slope``, ``dH_diagonal``, ``dH_below``); the dense
 matrices are formed only on request.
 """
@@ -68,7 +71,7 @@ def linearise(profile):
     -------
     Linearisation
         H_i depends on the two segments beside node i, through c1 and
-        through psibar in c2; at the pole H = -c1 = -psi_0 / h_0, at the edge
+        through psibar in c2 (r_i held fixed); at the pole H = -c1 = -psi_0 / h_0, at the edge
         c2 = 0 and c1 = -psi_{n-1} / h_n.
     """
     p = profile
