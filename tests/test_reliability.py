@@ -251,13 +251,29 @@ def test_resume_against_another_version_exits_2_naming_both(tmp_path, capsys):
     assert ckpt.exists() and not out.exists()
 
 
-@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty"])
+def _zip_flag_flipped(data, field_offset, value):
+    """The archive with a field of every central-directory entry set (as one
+    flipped byte does): offset 8 is the flag bits (1: encrypted), 10 the
+    compression method."""
+    data = bytearray(data)
+    at = data.find(b"PK\x01\x02")
+    while at >= 0:
+        data[at + field_offset:at + field_offset + 2] = value.to_bytes(2, "little")
+        at = data.find(b"PK\x01\x02", at + 4)
+    return bytes(data)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty", "encrypted", "compression"])
 def test_a_damaged_checkpoint_exits_2_and_the_partial_run_is_kept(tmp_path, capsys, damage):
+    """Also the damage the slow fuzz test found: a flag bit that makes zipfile
+    read a member as encrypted (RuntimeError), and an unknown compression method
+    (NotImplementedError); both had been internal errors."""
     scene_file, out, work = _partial_run(tmp_path)
     ckpt = work / "checkpoint.npz"
     data = ckpt.read_bytes()
-    ckpt.write_bytes({"truncated": data[: len(data) // 2], "garbage": os.urandom(len(data)),
-                      "empty": b""}[damage])
+    ckpt.write_bytes({"truncated": data[: len(data) // 2], "garbage": os.urandom(len(data)), "empty": b"",
+                      "encrypted": _zip_flag_flipped(data, 8, 1),
+                      "compression": _zip_flag_flipped(data, 10, 99)}[damage])
     before = _tree(work)
     assert main(["run", str(scene_file), "-o", str(out), "--resume", "--quiet"]) == 2
     err = capsys.readouterr().err

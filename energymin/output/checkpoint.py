@@ -26,7 +26,6 @@ Format 2 (checkpoint.npz, ``numpy.savez``)
 import json
 import os
 import secrets
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,7 +33,7 @@ import numpy
 
 from energymin import __version__
 from energymin.output import folders
-from energymin.output.formats import to_jsonable
+from energymin.output.formats import NPZ_ERRORS, to_jsonable
 from energymin.output.names import CHECKPOINT_FILE, MARKER_FILE, PROFILE_COLUMNS
 from energymin.output.provenance import scene_differences, scene_hash
 from energymin.scene import scene_to_dict
@@ -180,7 +179,7 @@ def read_checkpoint(work):
                 edge_radius=(float(f["edge_radius"]) if "edge_radius" in f.files
                              and not numpy.isnan(f["edge_radius"]) else None),  # format 1 has none
             )
-    except (OSError, EOFError, ValueError, KeyError, TypeError, IndexError, zipfile.BadZipFile) as exc:
+    except (KeyError,) + NPZ_ERRORS as exc:  # a key missing; a damaged archive (formats.NPZ_ERRORS)
         raise CheckpointError(path, f"cannot be read as an energymin checkpoint ({type(exc).__name__}: "
                                     f"{exc}); the partial run is kept", _DISCARD) from None
     return state, meta

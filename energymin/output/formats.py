@@ -19,6 +19,9 @@ import csv
 import json
 import math
 import os
+import struct
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -26,6 +29,13 @@ import numpy as np
 
 from energymin.solvers.records import plain
 from energymin.output.names import PROFILE_COLUMNS, PROFILE_REQUIRED, TIMESERIES_COLUMNS
+
+#: What reading a damaged .npz (a zip archive of .npy arrays) raises: besides
+#: a bad or truncated archive, zipfile reads a flipped compression-method byte
+#: as an unsupported method (NotImplementedError) and a flipped flag bit as an
+#: encrypted member (RuntimeError); a damaged deflate stream raises zlib.error.
+NPZ_ERRORS = (OSError, EOFError, ValueError, TypeError, IndexError, zipfile.BadZipFile, NotImplementedError,
+              RuntimeError, zlib.error, struct.error)
 
 __all__ = [
     "to_jsonable",

@@ -26,10 +26,7 @@ import csv
 import math
 import os
 import secrets
-import struct
 import textwrap
-import zipfile
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -39,7 +36,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from energymin.output.formats import read_csv_table, read_json, read_profile
+from energymin.output.formats import NPZ_ERRORS, read_csv_table, read_json, read_profile
 from energymin.output.runs import SavedRun, read_shapes
 from energymin.output.names import PROFILE_FILE, RESULT_FILE, SUMMARY_FILE, TIMESERIES_FILE
 from energymin.output import style
@@ -834,10 +831,7 @@ def load_shapes(outdir: str | os.PathLike) -> list[dict]:
         saved = read_shapes(path)
     except KeyError as exc:
         raise PlotInputError(f"{path}: not a result.npz of energymin (no array {exc})") from None
-    except (OSError, ValueError, TypeError, IndexError, EOFError, zipfile.BadZipFile, NotImplementedError,
-            RuntimeError, zlib.error, struct.error) as exc:
-        # a damaged zip archive: zipfile reads a flipped compression-method byte as an
-        # unsupported method (NotImplementedError), an encryption flag as RuntimeError
+    except NPZ_ERRORS as exc:  # a damaged zip archive (formats.NPZ_ERRORS)
         raise PlotInputError(f"{path}: not a readable result.npz ({type(exc).__name__}: {exc})") from None
     m = saved.t.size
     tables = list(saved.columns.values())
