@@ -203,38 +203,22 @@ def test_the_factor_holds_where_segments_are_vertical_and_weights_vanish():
 
 
 @pytest.mark.parametrize("name, amplitude", [("tether", 0.2), ("bud", 0.1)])
-def test_lbfgs_takes_the_dense_factors_path(name, amplitude):
+def test_lbfgs_takes_the_dense_factors_path(monkeypatch, name, amplitude):
     """The O(n) factor is the dense Cholesky factor of the same estimate (the
     preconditioner until 2026-12-22): L-BFGS takes the same iterates, energy
     by energy.  (Not every start shows it: from the linker-confined shape at
     amplitude 0.2, whose first line search meets a profile crossing the axis,
     two runs with the dense factor itself parted at the second iteration
     after a change of rounding, 2.86e6 against 2.84e6 pN nm.)"""
-    from scipy.linalg import cho_factor
     from energymin.solvers import minimizer
-
-    class Dense:
-        def __init__(self, problem, x):
-            M = precondition.gauss_newton(problem, x) / problem.kappa
-            self.L = cho_factor(M + 1e-10 * np.diag(np.diag(M)), lower=True)[0]
-
-        def step(self, y):
-            return solve_triangular(self.L, y, lower=True, trans="T")
-
-        def transpose(self, g):
-            return solve_triangular(self.L, g, lower=True)
 
     eq = solved_large(name)
     x0 = eq.x + amplitude * np.sin(0.37 * np.arange(eq.x.size))
     _structured(eq.problem, x0)
-    runs = {}
-    for label, make in (("banded", precondition.gauss_newton_factor), ("dense", Dense)):
-        original = precondition.gauss_newton_factor
-        precondition.gauss_newton_factor = make
-        try:
-            runs[label] = minimizer.minimize(eq.problem, x0, gtol=1e-6)
-        finally:
-            precondition.gauss_newton_factor = original
+    runs = {"banded": minimizer.minimize(eq.problem, x0, gtol=1e-6)}
+    monkeypatch.setattr(precondition, "FACTOR_FROM", 10**9)  # the dense route at every size
+    assert precondition.Preconditioner(eq.problem, x0)._factor.__class__.__name__ == "_DenseFactor"
+    runs["dense"] = minimizer.minimize(eq.problem, x0, gtol=1e-6)
     banded, dense = runs["banded"], runs["dense"]
     assert banded.converged and dense.converged
     assert abs(banded.iterations - dense.iterations) <= 1 and dense.iterations >= 10, (banded.iterations, dense.iterations)

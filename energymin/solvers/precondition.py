@@ -149,8 +149,7 @@ class Preconditioner:
     def __init__(self, problem, x0, kind="gauss-newton", memory=None):
         self.x0 = numpy.asarray(x0, float).copy()
         self.kind = "diagonal"
-        self._chol = None
-        self._factor = None
+        self._factor = None  # anything with step(y) = S y and transpose(g) = S^T g
         self.hessians = 0
         if kind == "hessian" and self.x0.size <= MAX_DENSE:
             L = None if memory is None else memory.get(problem.dt)
@@ -161,32 +160,51 @@ class Preconditioner:
                 if L is not None and memory is not None:
                     memory.put(problem.dt, L)
             if L is not None:
-                self._chol = L / numpy.sqrt(problem.kappa)  # of the Hessian of E / kappa
+                self._factor = _DenseFactor(L / numpy.sqrt(problem.kappa))  # of the Hessian of E / kappa
                 self.kind = "hessian"
-        if kind in ("gauss-newton", "hessian") and self._chol is None:
+        if kind in ("gauss-newton", "hessian") and self._factor is None:
             if self.x0.size < FACTOR_FROM:
-                self._chol = _dense_gauss_newton(problem, self.x0)
+                L = _dense_gauss_newton(problem, self.x0)
+                self._factor = None if L is None else _DenseFactor(L)
             else:
                 self._factor = gauss_newton_factor(problem, self.x0)
-            if self._chol is not None or self._factor is not None:
+            if self._factor is not None:
                 self.kind = "gauss-newton"
-        if self._chol is None and self._factor is None:
+        if self._factor is None:
             diagonal = problem.hessian_diagonal(self.x0)
             # A unit step in y turns no segment by more than 1 rad.
-            self._scale = numpy.sqrt(numpy.min(diagonal) / diagonal)
+            self._factor = _DiagonalFactor(numpy.sqrt(numpy.min(diagonal) / diagonal))
 
     def to_x(self, y):
         """Unknowns from the scaled variables, (n,)."""
-        if self._factor is not None:
-            return self.x0 + self._factor.step(y)
-        if self._chol is None:
-            return self.x0 + y * self._scale
-        return self.x0 + solve_triangular(self._chol, y, lower=True, trans="T", check_finite=False)
+        return self.x0 + self._factor.step(y)
 
     def gradient(self, g):
         """Gradient in y from the gradient in x (S^T g), (n,)."""
-        if self._factor is not None:
-            return self._factor.transpose(g)
-        if self._chol is None:
-            return g * self._scale
-        return solve_triangular(self._chol, g, lower=True, check_finite=False)
+        return self._factor.transpose(g)
+
+
+class _DenseFactor:
+    """S = L^-T of a dense lower Cholesky factor L: the interface of :class:`GaussNewtonFactor`."""
+
+    def __init__(self, L):
+        self._L = L
+
+    def step(self, y):
+        return solve_triangular(self._L, y, lower=True, trans="T", check_finite=False)
+
+    def transpose(self, g):
+        return solve_triangular(self._L, g, lower=True, check_finite=False)
+
+
+class _DiagonalFactor:
+    """S = diag(scale)."""
+
+    def __init__(self, scale):
+        self._scale = scale
+
+    def step(self, y):
+        return y * self._scale
+
+    def transpose(self, g):
+        return g * self._scale
