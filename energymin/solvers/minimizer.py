@@ -200,11 +200,8 @@ def _minimize(problem, x0, gtol, maxiter, history, max_restarts, precondition, m
         first = _lbfgs(problem, x0, max(gtol, POLISH_FROM), maxiter, history, max_restarts, precondition, memory)
         if first.scaled_gradient <= gtol or first.iterations >= maxiter:
             return first
-        m = newton(problem, first.x, gtol, maxiter - first.iterations,
-                   log=(list(first.log.energy), list(first.log.scaled_gradient)),
-                   counts=(first.iterations, first.evaluations), memory=memory)
-        m = replace(m, restarts=first.restarts, hessians=first.hessians + m.hessians,
-                    message=f"{m.message} (after L-BFGS to {max(gtol, POLISH_FROM):g}: {first.message})")
+        m = _newton_after(problem, first, gtol, maxiter, memory)
+        m = replace(m, message=f"{m.message} (after L-BFGS to {max(gtol, POLISH_FROM):g}: {first.message})")
     if m.status != "stalled":
         return m
     # Newton's line search found no lower admissible point far from the
@@ -237,14 +234,20 @@ def _polished(problem, m, gtol, maxiter, memory):
     """
     if m.scaled_gradient > max(gtol, POLISH_FROM):
         return m
-    polish = newton(problem, m.x, gtol, max(1, maxiter - m.iterations),
-                    log=(list(m.log.energy), list(m.log.scaled_gradient)),
-                    counts=(m.iterations, m.evaluations), memory=memory)
+    polish = _newton_after(problem, m, gtol, maxiter, memory)
     if polish.scaled_gradient < m.scaled_gradient or polish.energy < m.energy:
-        return replace(polish, restarts=m.restarts, hessians=m.hessians + polish.hessians,
-                       message=f"{polish.message} (Newton after L-BFGS stalled: {m.message})")
-    return replace(m, evaluations=polish.evaluations, hessians=m.hessians + polish.hessians,
+        return replace(polish, message=f"{polish.message} (Newton after L-BFGS stalled: {m.message})")
+    return replace(m, evaluations=polish.evaluations, hessians=polish.hessians,
                    message=f"{m.message} (and Newton from there: {polish.message})")
+
+
+def _newton_after(problem, first, gtol, maxiter, memory):
+    """Newton from the end of an L-BFGS run ``first`` (with budget left), continuing
+    its counts and log; the restarts and Hessians of both."""
+    m = newton(problem, first.x, gtol, max(1, maxiter - first.iterations),
+               log=(list(first.log.energy), list(first.log.scaled_gradient)),
+               counts=(first.iterations, first.evaluations), memory=memory)
+    return replace(m, restarts=first.restarts, hessians=first.hessians + m.hessians)
 
 
 def _lbfgs(problem, x0, gtol, maxiter, history, max_restarts, precondition, memory=None):
